@@ -1,0 +1,111 @@
+"""Every knob of the simulator, in one dataclass that Hydra also uses as a schema.
+
+``validate()`` turns a wrong value into an error that names the key; ``make_config``
+turns an unknown keyword into one that lists the known keys.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field, fields
+
+from sda.sim.raycast import CAMERA_PRESETS
+from sda.sim.scene import SPLITS
+
+SPEED_MODES = ("constant", "half", "random")
+DEPTH_ENGINES = ("columns", "mujoco")
+
+
+@dataclass
+class RewardConfig:
+    """Social-navigation reward in the spirit of Habitat 3.0's (see ``reward.py``)."""
+
+    follow: float = 1.0  # per step inside the 1-2 m band
+    approach: float = 1.0  # per metre of distance closed while too far (or opened while too close)
+    facing: float = 0.1  # times cos(angle to humanoid), while within facing_distance
+    facing_distance: float = 3.0
+    collision: float = 10.0  # once, on the step that collides
+    needless_backup: float = 0.1  # per m/s of backward speed while farther than the band
+
+
+@dataclass
+class SimConfig:
+    split: str = "train"
+    num_scenes: int = 0  # draw scenes from the first num_scenes of the split; 0: all of it
+    n_humans: int = 1
+    speed_mode: str = "constant"
+    human_speed: float = 1.0  # m/s while walking
+    pause_prob: float = 0.5  # chance of a pause on reaching a goal
+    pause_min_steps: int = 25
+    pause_max_steps: int = 75
+    random_speed_change_prob: float = 0.02  # per step, speed_mode=random
+    max_lin_vel: float = 1.5  # m/s at action 1 (humans walk at 1.0: the robot outruns them)
+    max_ang_vel: float = 2.0  # rad/s at action 1
+    max_steps: int = 1500
+    cameras: list[str] = field(default_factory=lambda: ["arm"])
+    depth_width: int = 32
+    depth_height: int = 24
+    hfov_deg: float = 90.0
+    max_depth: float = 10.0
+    depth_engine: str = "columns"
+    follow_min: float = 1.0
+    follow_max: float = 2.0
+    facing_cos: float = 0.5  # "facing": cos(angle between heading and humanoid) above this
+    backup_yield_distance: float = 1.5
+    yield_speed: float = 0.1
+    success_follow_steps: int = 400
+    min_start_distance: float = 3.0  # geodesic metres between robot and humanoid at start
+    detect_min_pixels: int = 1
+    scene_cache: int = 256
+    reward: RewardConfig = field(default_factory=RewardConfig)
+
+    def validate(self) -> "SimConfig":
+        def need(ok, key, what):
+            if not ok:
+                raise ValueError(f"sim config: {key}={getattr(self, key)!r} is invalid: {what}")
+
+        need(self.split in SPLITS, "split", f"expected one of {sorted(SPLITS)}")
+        need(0 <= self.num_scenes <= SPLITS.get(self.split, (0, 0))[1], "num_scenes",
+             f"split {self.split!r} has {SPLITS.get(self.split, (0, 0))[1]} scenes")
+        need(1 <= self.n_humans <= 3, "n_humans", "between 1 and 3")
+        need(self.speed_mode in SPEED_MODES, "speed_mode", f"one of {SPEED_MODES}")
+        need(self.depth_engine in DEPTH_ENGINES, "depth_engine", f"one of {DEPTH_ENGINES}")
+        need(len(self.cameras) >= 1 and all(c in CAMERA_PRESETS for c in self.cameras), "cameras",
+             f"a non-empty list of {sorted(CAMERA_PRESETS)}")
+        need(0 < self.depth_width <= 512, "depth_width", "1..512 pixels")
+        need(0 < self.depth_height <= 512, "depth_height", "1..512 pixels")
+        need(0 < self.hfov_deg < 180, "hfov_deg", "strictly between 0 and 180")
+        for key in ("human_speed", "max_lin_vel", "max_ang_vel", "max_depth"):
+            need(getattr(self, key) > 0, key, "must be positive")
+        need(self.max_steps >= 1, "max_steps", "at least 1")
+        need(0 <= self.pause_min_steps <= self.pause_max_steps, "pause_min_steps",
+             "0 <= pause_min_steps <= pause_max_steps")
+        need(0 <= self.pause_prob <= 1, "pause_prob", "a probability")
+        need(0 <= self.random_speed_change_prob <= 1, "random_speed_change_prob", "a probability")
+        need(0 < self.follow_min < self.follow_max, "follow_min", "0 < follow_min < follow_max")
+        need(-1 <= self.facing_cos <= 1, "facing_cos", "a cosine in [-1, 1]")
+        need(self.min_start_distance >= 0, "min_start_distance", "non-negative")
+        need(self.detect_min_pixels >= 1, "detect_min_pixels", "at least 1")
+        need(self.scene_cache >= 1, "scene_cache", "at least 1")
+        return self
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def make_config(**overrides) -> SimConfig:
+    """A validated ``SimConfig`` from keyword overrides (``reward`` may be a dict)."""
+    known = {f.name for f in fields(SimConfig)}
+    unknown = sorted(set(overrides) - known)
+    if unknown:
+        raise TypeError(f"unknown sim option(s) {unknown}; known options: {sorted(known)}")
+    reward = overrides.pop("reward", None)
+    if isinstance(reward, dict):
+        reward_keys = {f.name for f in fields(RewardConfig)}
+        bad = sorted(set(reward) - reward_keys)
+        if bad:
+            raise TypeError(f"unknown reward option(s) {bad}; known options: {sorted(reward_keys)}")
+        reward = RewardConfig(**reward)
+    if "cameras" in overrides:
+        overrides["cameras"] = list(overrides["cameras"])
+    cfg = SimConfig(**overrides) if reward is None else SimConfig(reward=reward, **overrides)
+    return cfg.validate()

@@ -1,0 +1,31 @@
+"""Per-step social-navigation reward, after Habitat 3.0's ``SocialNavReward``.
+
+Terms (weights in ``RewardConfig``), with d the robot-humanoid distance:
+
+* follow: +``follow`` while follow_min <= d <= follow_max (the task's target band);
+* approach: outside the band, reward progress toward it: ``approach * (d_prev - d)``
+  when too far (shaped for finding), ``approach * (d - d_prev)`` when too close;
+* facing: ``facing * cos(angle to humanoid)`` while d < ``facing_distance``, so the
+  robot learns to look at the person it follows;
+* collision: -``collision`` on the step that touches a humanoid (the episode ends);
+* needless backup: -``needless_backup * |v|`` for backward speed v while farther than
+  follow_max, where backing away from the person is never needed.
+
+Distances are Euclidean: a geodesic would need a fresh shortest-path search each step.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def social_nav_reward(cfg, distance, prev_distance, cos_facing, forward_speed, collided):
+    r = cfg.reward
+    in_band = (distance >= cfg.follow_min) & (distance <= cfg.follow_max)
+    too_far = distance > cfg.follow_max
+    progress = np.where(too_far, prev_distance - distance, distance - prev_distance)
+    reward = np.where(in_band, r.follow, r.approach * progress)
+    reward = reward + np.where(distance < r.facing_distance, r.facing * cos_facing, 0.0)
+    reward = reward - r.needless_backup * np.where(too_far, np.maximum(-forward_speed, 0.0), 0.0)
+    reward = reward - r.collision * collided
+    return reward.astype(np.float32)

@@ -1,0 +1,259 @@
+"""The batched social-navigation simulator: numpy + MuJoCo, no torch.
+
+One ``SocialNavSim`` runs ``num_envs`` independent episodes in lock step. Each env has
+its own scene, MuJoCo data and random stream; per-step work is vectorised across envs
+except ``mj_step`` itself. An episode is a pure function of ``(split, episode_id)``:
+the env-level seed only decides which episode ids are drawn, so evaluation can replay
+fixed test episodes and training is reproducible bit for bit.
+"""
+
+from __future__ import annotations
+
+import zlib
+from collections import OrderedDict
+
+import mujoco
+import numpy as np
+
+from sda.sim import metrics as M
+from sda.sim.config import SimConfig
+from sda.sim.humanoids import Humanoids
+from sda.sim.navgrid import NavGrid
+from sda.sim.raycast import (CAMERA_PRESETS, HIT_HUMANOID, MujocoDepth, camera_poses, cast_depth_columns,
+                             pixel_slopes)
+from sda.sim.reward import social_nav_reward
+from sda.sim.scene import load_scene, split_size
+from sda.sim.world import DT, HUMAN_HALF, HUMAN_RADIUS, HUMAN_ZC, ROBOT_RADIUS, ModelCache
+
+COLLISION_DISTANCE = ROBOT_RADIUS + HUMAN_RADIUS
+START_CANDIDATES = 64
+
+
+class SocialNavSim:
+    """Batched simulator. ``reset(mask)`` then ``step(actions)``; observations are dicts of
+    numpy arrays with a leading env dimension (buffers reused between calls: copy to keep)."""
+
+    def __init__(self, cfg: SimConfig, num_envs: int = 1, seed: int = 0, avoidance=None):
+        if num_envs < 1:
+            raise ValueError(f"num_envs must be at least 1, got {num_envs}")
+        self.cfg = cfg.validate()
+        self.num_envs = E = num_envs
+        self.cameras = [CAMERA_PRESETS[name] for name in cfg.cameras]
+        self.cols, self.rows = pixel_slopes(cfg.depth_width, cfg.depth_height, cfg.hfov_deg)
+        self.models = ModelCache(cfg.scene_cache)
+        self.navs: OrderedDict = OrderedDict()
+        self.n_scenes = cfg.num_scenes or split_size(cfg.split)
+        self._split_code = zlib.crc32(cfg.split.encode())
+        self._episode_rngs = [np.random.default_rng([seed, e]) for e in range(E)]
+        self.humans = Humanoids(cfg, E, avoidance)
+        self.worlds: list = [None] * E
+        self.datas: list = [None] * E
+        self.episode_id = np.full(E, -1, dtype=np.int64)
+        self.scene_index = np.zeros(E, dtype=np.int64)
+        self.robot_pose = np.zeros((E, 3))
+        self.robot_start = np.zeros((E, 2))
+        self.forward_speed = np.zeros(E)
+        self.steps = np.zeros(E, dtype=np.int64)
+        self.prev_distance = np.zeros(E)
+        self.seen = np.zeros(E, dtype=bool)
+        self.done = np.ones(E, dtype=bool)
+        T = cfg.max_steps
+        self.hist_found = np.zeros((E, T), dtype=bool)
+        self.hist_distance = np.zeros((E, T), dtype=np.float32)
+        self.hist_speed = np.zeros((E, T), dtype=np.float32)
+        self.hist_human = np.zeros((E, T, 2), dtype=np.float32)
+        self.episode_metrics: list = [None] * E
+        K, H, W = len(self.cameras), cfg.depth_height, cfg.depth_width
+        self.depth = np.zeros((E, K, H, W), dtype=np.float32)
+        self.hit = np.zeros((E, K, H, W), dtype=np.uint8)
+        self._box_start = np.zeros(E + 1, dtype=np.int64)
+        self._boxes = np.zeros((0, 5))
+        self.obs = {}
+
+    # ------------------------------------------------------------------ reset
+    def reset(self, mask=None, episode_ids=None) -> dict:
+        """Start new episodes in the envs selected by ``mask`` (all by default).
+
+        ``episode_ids`` (one per selected env) replays given episodes; by default each env
+        draws the next id from its own seeded stream.
+        """
+        envs = np.arange(self.num_envs) if mask is None else np.nonzero(np.asarray(mask, dtype=bool))[0]
+        if episode_ids is not None:
+            episode_ids = np.atleast_1d(np.asarray(episode_ids, dtype=np.int64))
+            if episode_ids.shape != envs.shape:
+                raise ValueError(f"got {episode_ids.shape[0]} episode ids for {len(envs)} envs being reset")
+        for n, e in enumerate(envs):
+            eid = int(episode_ids[n]) if episode_ids is not None else int(self._episode_rngs[e].integers(2**31))
+            self._reset_env(int(e), eid)
+        self._refresh_boxes()
+        self._observe(np.zeros(self.num_envs, dtype=bool))
+        return self.obs
+
+    def _nav(self, world) -> NavGrid:
+        key = world.scene.seed
+        nav = self.navs.get(key)
+        if nav is None:
+            nav = self.navs[key] = NavGrid.from_scene(world.scene)
+            if len(self.navs) > self.cfg.scene_cache:
+                self.navs.popitem(last=False)
+        return nav
+
+    def _reset_env(self, e: int, episode_id: int):
+        cfg = self.cfg
+        rng = np.random.default_rng([self._split_code, episode_id])
+        index = int(rng.integers(self.n_scenes))
+        world = self.models.get(load_scene(cfg.split, index), cfg.n_humans)
+        nav = self._nav(world)
+        if self.worlds[e] is not world:
+            self.worlds[e], self.datas[e] = world, mujoco.MjData(world.model)
+        data = self.datas[e]
+        mujoco.mj_resetData(world.model, data)
+        cells = nav.nav_cells
+        humans = nav.cell_center(cells[rng.integers(len(cells), size=cfg.n_humans)])
+        fields = [nav.distance_field(h) for h in humans]
+        robot_xy = self._robot_start(nav, rng, humans[0], fields[0])
+        yaw = rng.uniform(-np.pi, np.pi)
+        data.qpos[:] = (robot_xy[0], robot_xy[1], yaw)
+        mujoco.mj_forward(world.model, data)
+        self.humans.reset_env(e, nav, rng, humans, fields)
+        self.episode_id[e], self.scene_index[e] = episode_id, index
+        self.robot_pose[e] = (robot_xy[0], robot_xy[1], yaw)
+        self.robot_start[e] = robot_xy
+        self.forward_speed[e] = 0.0
+        self.steps[e] = 0
+        self.seen[e] = False
+        self.done[e] = False
+        self.episode_metrics[e] = None
+
+    def _robot_start(self, nav: NavGrid, rng, human_xy, human_field) -> np.ndarray:
+        """A start at least ``min_start_distance`` (geodesic) from the target humanoid and out
+        of its line of sight; if no candidate qualifies, the farthest one."""
+        cells = nav.nav_cells[rng.integers(len(nav.nav_cells), size=START_CANDIDATES)]
+        geo = human_field[cells[:, 0], cells[:, 1]]
+        for ij, g in zip(cells, geo):
+            xy = nav.cell_center(ij)
+            if self.cfg.min_start_distance <= g < np.inf and not nav.line_of_sight(xy, human_xy):
+                return xy
+        return nav.cell_center(cells[int(np.argmax(np.where(np.isfinite(geo), geo, -1)))])
+
+    def _refresh_boxes(self):
+        counts = [len(w.scene.boxes) for w in self.worlds]
+        self._box_start[1:] = np.cumsum(counts)
+        self._boxes = np.concatenate([w.scene.boxes for w in self.worlds])
+
+    # ------------------------------------------------------------------ step
+    def check_actions(self, actions) -> np.ndarray:
+        """Validate a (num_envs, 2) action batch; finite values are clipped to [-1, 1]."""
+        a = np.asarray(actions, dtype=np.float64)
+        if a.shape != (self.num_envs, 2):
+            raise ValueError(f"actions must have shape ({self.num_envs}, 2) "
+                             f"(linear, angular velocity per env), got {a.shape}")
+        bad = ~np.isfinite(a).all(axis=1)
+        if bad.any():
+            raise ValueError(f"actions contain NaN or inf in env(s) {np.nonzero(bad)[0].tolist()}: "
+                             f"{a[bad].tolist()}")
+        return np.clip(a, -1.0, 1.0)
+
+    def step(self, actions):
+        """Advance every env by one 0.04 s step. Returns (obs, reward, terminated, truncated).
+
+        Envs whose episode has already ended are not advanced: reset them first.
+        """
+        cfg = self.cfg
+        a = self.check_actions(actions)
+        if self.done.any():
+            raise RuntimeError(f"env(s) {np.nonzero(self.done)[0].tolist()} finished their episode; "
+                               "call reset(mask) on them before stepping")
+        v, w = a[:, 0] * cfg.max_lin_vel, a[:, 1] * cfg.max_ang_vel
+        yaw = self.robot_pose[:, 2]
+        heading = np.stack([np.cos(yaw), np.sin(yaw)], axis=1)
+        old_xy = self.robot_pose[:, :2].copy()
+        for e in range(self.num_envs):
+            world, data = self.worlds[e], self.datas[e]
+            data.qvel[0] = v[e] * heading[e, 0]
+            data.qvel[1] = v[e] * heading[e, 1]
+            data.qvel[2] = w[e]
+            mujoco.mj_step(world.model, data)
+            self.robot_pose[e] = data.qpos[:3]
+        self.robot_pose[:, 2] = (self.robot_pose[:, 2] + np.pi) % (2 * np.pi) - np.pi
+        self.forward_speed = ((self.robot_pose[:, :2] - old_xy) * heading).sum(axis=1) / DT
+        self.humans.step(DT, self.robot_pose[:, :2])
+        self.steps += 1
+        obs = self._observe(np.ones(self.num_envs, dtype=bool))
+        return obs, self.reward, self.terminated, self.truncated
+
+    def _observe(self, stepped: np.ndarray) -> dict:
+        cfg = self.cfg
+        for e in range(self.num_envs):
+            data = self.datas[e]
+            data.mocap_pos[self.worlds[e].mocap_ids, :2] = self.humans.pos[e]
+            data.mocap_pos[self.worlds[e].mocap_ids, 2] = HUMAN_ZC
+        self._render()
+        target = self.humans.pos[:, 0]
+        rel = target - self.robot_pose[:, :2]
+        distance = np.linalg.norm(rel, axis=1)
+        bearing = (np.arctan2(rel[:, 1], rel[:, 0]) - self.robot_pose[:, 2] + np.pi) % (2 * np.pi) - np.pi
+        cos_facing = np.cos(bearing)
+        in_band = (distance >= cfg.follow_min) & (distance <= cfg.follow_max)
+        found = in_band & (cos_facing > cfg.facing_cos)
+        target_pixels = (self.hit == HIT_HUMANOID).sum(axis=(1, 2, 3))
+        visible = target_pixels >= cfg.detect_min_pixels
+        all_dist = np.linalg.norm(self.humans.pos - self.robot_pose[:, None, :2], axis=2)
+        collided = (all_dist < COLLISION_DISTANCE).any(axis=1) & stepped
+        self.seen |= visible
+        self.reward = social_nav_reward(cfg, distance, self.prev_distance, cos_facing,
+                                        self.forward_speed, collided) * stepped
+        self.prev_distance = distance
+        self.terminated = collided
+        self.truncated = stepped & ~collided & (self.steps >= cfg.max_steps)
+        self._record(stepped, found, distance, collided)
+        self.obs = {
+            "depth": self.depth,
+            "hit_id": self.hit,
+            "hgps": np.stack([distance, bearing], axis=1).astype(np.float32),
+            "human_pos": target.astype(np.float32),
+            "robot_pose": self.robot_pose.astype(np.float32),
+            "behaviour": M.behaviour_labels(visible, self.seen, in_band),
+        }
+        return self.obs
+
+    def _record(self, stepped, found, distance, collided):
+        envs = np.nonzero(stepped)[0]
+        if not len(envs):
+            return
+        t = self.steps[envs] - 1
+        self.hist_found[envs, t] = found[envs]
+        self.hist_distance[envs, t] = distance[envs]
+        self.hist_speed[envs, t] = self.forward_speed[envs]
+        self.hist_human[envs, t] = self.humans.pos[envs, 0]
+        for e in envs[(self.terminated | self.truncated)[envs]]:
+            self.done[e] = True
+            self.episode_metrics[e] = self._finish(int(e), bool(collided[e]))
+
+    def _finish(self, e: int, collided: bool) -> dict:
+        cfg, T = self.cfg, int(self.steps[e])
+        nav = self._nav(self.worlds[e])
+        field = nav.distance_field(self.robot_start[e])
+        cells = np.clip((self.hist_human[e, :T] / nav.res).astype(np.int64), 0, np.array(nav.nav.shape) - 1)
+        geo = field[cells[:, 0], cells[:, 1]]
+        l = M.oracle_steps(geo, cfg.max_lin_vel * DT, cfg.follow_max, cfg.max_steps)
+        out = M.episode_metrics(self.hist_found[e, :T], self.hist_distance[e, :T], self.hist_speed[e, :T],
+                                collided, l, cfg)
+        out["episode_id"] = float(self.episode_id[e])
+        out["scene_index"] = float(self.scene_index[e])
+        return out
+
+    def _render(self):
+        cfg = self.cfg
+        poses = camera_poses(self.robot_pose, self.cameras)
+        if cfg.depth_engine == "columns":
+            cast_depth_columns(self._boxes, self._box_start, self.humans.pos, HUMAN_RADIUS, HUMAN_ZC, HUMAN_HALF,
+                               poses, self.cols, self.rows, cfg.max_depth, self.depth, self.hit)
+            return
+        for e in range(self.num_envs):
+            world, data = self.worlds[e], self.datas[e]
+            mujoco.mj_kinematics(world.model, data)
+            engine = MujocoDepth(world.model, world.geom_hit, world.robot_body)
+            for k in range(len(self.cameras)):
+                self.depth[e, k], self.hit[e, k] = engine.render(data, poses[e, k], self.cols, self.rows,
+                                                                 cfg.max_depth)
