@@ -44,7 +44,7 @@ class SocialNavSim:
         self.navs: OrderedDict = OrderedDict()
         self.n_scenes = cfg.num_scenes or split_size(cfg.split)
         self._split_code = zlib.crc32(cfg.split.encode())
-        self._episode_rngs = [np.random.default_rng([seed, e]) for e in range(E)]
+        self.seed(seed)
         self.humans = Humanoids(cfg, E, avoidance)
         self.worlds: list = [None] * E
         self.datas: list = [None] * E
@@ -69,6 +69,10 @@ class SocialNavSim:
         self._box_start = np.zeros(E + 1, dtype=np.int64)
         self._boxes = np.zeros((0, 5))
         self.obs = {}
+
+    def seed(self, seed: int):
+        """Reseed the streams that draw each env's episode ids."""
+        self._episode_rngs = [np.random.default_rng([int(seed), e]) for e in range(self.num_envs)]
 
     # ------------------------------------------------------------------ reset
     def reset(self, mask=None, episode_ids=None) -> dict:

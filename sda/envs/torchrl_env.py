@@ -1,0 +1,95 @@
+"""TorchRL adapter: a batched ``EnvBase`` over one ``SocialNavSim`` (numpy inside).
+
+Batch size is ``[num_envs]``; ``_reset`` honours the ``"_reset"`` mask so collectors
+restart only the sub-envs that finished. At a sub-env's last step the entries under
+``"episode_metrics"`` hold its metrics (NaN on every other step), and ``"behaviour"``
+carries the ground-truth Find/Seek/Follow/Lost label of each step.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+from tensordict import TensorDict, TensorDictBase
+from torchrl.data import Bounded, Categorical, Composite, Unbounded
+from torchrl.envs import EnvBase
+
+from sda.envs.gym_env import WORLD_LIMIT
+from sda.sim.config import make_config
+from sda.sim.metrics import BEHAVIOURS, METRIC_NAMES
+from sda.sim.simulator import SocialNavSim
+
+OBS_KEYS = ("depth", "hit_id", "hgps", "human_pos", "robot_pose", "behaviour")
+
+
+class SocialNavTorchEnv(EnvBase):
+    batch_locked = True
+
+    def __init__(self, num_envs: int = 1, seed: int = 0, device="cpu", **sim_options):
+        super().__init__(device=device, batch_size=torch.Size([num_envs]))
+        self.sim_options = dict(sim_options)
+        self.cfg = make_config(**sim_options)
+        self.sim = SocialNavSim(self.cfg, num_envs=num_envs, seed=seed)
+        self._make_specs()
+
+    def _make_specs(self):
+        cfg, n = self.cfg, self.batch_size
+        img = n + (len(cfg.cameras), cfg.depth_height, cfg.depth_width)
+        pi = float(np.pi)
+        lim = WORLD_LIMIT
+        metrics = Composite({k: Unbounded(n, dtype=torch.float32) for k in METRIC_NAMES}, shape=n)
+        self.observation_spec = Composite(
+            depth=Bounded(0.0, cfg.max_depth, img, dtype=torch.float32),
+            hit_id=Bounded(0, 255, img, dtype=torch.uint8),
+            hgps=Bounded(torch.tensor([0.0, -pi]).expand(n + (2,)), torch.tensor([lim, pi]).expand(n + (2,)),
+                         n + (2,), dtype=torch.float32),
+            human_pos=Bounded(-lim, lim, n + (2,), dtype=torch.float32),
+            robot_pose=Bounded(torch.tensor([-lim, -lim, -pi]).expand(n + (3,)),
+                               torch.tensor([lim, lim, pi]).expand(n + (3,)), n + (3,), dtype=torch.float32),
+            behaviour=Categorical(len(BEHAVIOURS), n, dtype=torch.int64),
+            episode_metrics=metrics,
+            shape=n,
+        )
+        self.action_spec = Bounded(-1.0, 1.0, n + (2,), dtype=torch.float32)
+        self.reward_spec = Unbounded(n + (1,), dtype=torch.float32)
+        self.done_spec = Composite(
+            done=Categorical(2, n + (1,), dtype=torch.bool),
+            terminated=Categorical(2, n + (1,), dtype=torch.bool),
+            truncated=Categorical(2, n + (1,), dtype=torch.bool),
+            shape=n,
+        )
+
+    def _to_td(self, obs, terminated, truncated, metrics_for) -> TensorDict:
+        n = self.batch_size
+        out = {k: torch.from_numpy(np.array(obs[k])) for k in OBS_KEYS}
+        metrics = torch.full((n[0], len(METRIC_NAMES)), float("nan"))
+        for e in metrics_for:
+            metrics[e] = torch.tensor([self.sim.episode_metrics[e][k] for k in METRIC_NAMES])
+        out["episode_metrics"] = TensorDict({k: metrics[:, i] for i, k in enumerate(METRIC_NAMES)}, batch_size=n)
+        term = torch.from_numpy(terminated.copy()).reshape(n + (1,))
+        trunc = torch.from_numpy(truncated.copy()).reshape(n + (1,))
+        out.update(terminated=term, truncated=trunc, done=term | trunc)
+        return TensorDict(out, batch_size=n, device=self.device)
+
+    def _reset(self, tensordict: TensorDictBase | None = None, **kwargs) -> TensorDictBase:
+        mask = None
+        if tensordict is not None and "_reset" in tensordict.keys():
+            mask = tensordict.get("_reset").reshape(self.batch_size).cpu().numpy()
+        obs = self.sim.reset(mask)
+        none = np.zeros(self.batch_size[0], dtype=bool)
+        return self._to_td(obs, none, none, [])
+
+    def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
+        action = tensordict.get("action").detach().cpu().numpy()
+        obs, reward, terminated, truncated = self.sim.step(action)
+        out = self._to_td(obs, terminated, truncated, np.nonzero(terminated | truncated)[0])
+        out.set("reward", torch.from_numpy(reward.copy()).reshape(self.batch_size + (1,)).to(self.device))
+        return out
+
+    def _set_seed(self, seed: int | None):
+        self.sim.seed(0 if seed is None else int(seed))
+
+
+def make_torchrl_env(num_envs: int = 1, seed: int = 0, device="cpu", **overrides) -> SocialNavTorchEnv:
+    """The batched TorchRL env; ``overrides`` are ``SimConfig`` fields."""
+    return SocialNavTorchEnv(num_envs=num_envs, seed=seed, device=device, **overrides)
