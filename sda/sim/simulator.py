@@ -23,7 +23,7 @@ from sda.sim.raycast import (CAMERA_PRESETS, HIT_HUMANOID, MujocoDepth, camera_p
                              pixel_slopes)
 from sda.sim.reward import social_nav_reward
 from sda.sim.scene import load_scene, split_size
-from sda.sim.world import DT, HUMAN_HALF, HUMAN_RADIUS, HUMAN_ZC, ROBOT_RADIUS, ModelCache
+from sda.sim.world import DT, SUBSTEPS, HUMAN_HALF, HUMAN_RADIUS, HUMAN_ZC, ROBOT_RADIUS, ModelCache
 
 COLLISION_DISTANCE = ROBOT_RADIUS + HUMAN_RADIUS
 START_CANDIDATES = 64
@@ -177,7 +177,7 @@ class SocialNavSim:
             data.qvel[0] = v[e] * heading[e, 0]
             data.qvel[1] = v[e] * heading[e, 1]
             data.qvel[2] = w[e]
-            mujoco.mj_step(world.model, data)
+            mujoco.mj_step(world.model, data, nstep=SUBSTEPS)
             self.robot_pose[e] = data.qpos[:3]
         self.robot_pose[:, 2] = (self.robot_pose[:, 2] + np.pi) % (2 * np.pi) - np.pi
         self.forward_speed = ((self.robot_pose[:, :2] - old_xy) * heading).sum(axis=1) / DT

@@ -23,6 +23,7 @@ HUMAN_HEIGHT = 1.7
 HUMAN_HALF = HUMAN_HEIGHT / 2 - HUMAN_RADIUS  # half length of the capsule's cylinder
 HUMAN_ZC = HUMAN_HEIGHT / 2
 DT = 0.04
+SUBSTEPS = 4  # MuJoCo steps of DT / SUBSTEPS: keeps wall penetration to about a centimetre
 
 
 def scene_xml(scene: Scene, n_humans: int) -> str:
@@ -38,7 +39,7 @@ def scene_xml(scene: Scene, n_humans: int) -> str:
         'contype="0" conaffinity="0"/></body>'
         for k in range(n_humans))
     return f"""<mujoco model="sda_scene_{scene.seed}">
-  <option timestep="{DT}" gravity="0 0 0"/>
+  <option timestep="{DT / SUBSTEPS}" gravity="0 0 0"/>
   <size memory="256K"/>
   <default><geom condim="1"/></default>
   <worldbody>

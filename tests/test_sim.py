@@ -1,0 +1,214 @@
+import mujoco
+import numpy as np
+import pytest
+
+from sda.agents.heuristic import HeuristicExpert
+from sda.eval.rollout import run_episodes, summarize
+from sda.sim.config import make_config
+from sda.sim.simulator import COLLISION_DISTANCE, SocialNavSim
+from sda.sim.world import DT, ROBOT_RADIUS
+
+
+def make_sim(num_envs=2, seed=0, **kw):
+    return SocialNavSim(make_config(**kw), num_envs=num_envs, seed=seed)
+
+
+def place(sim, e, robot_pose, human_xy=None, freeze_humans=True):
+    data = sim.datas[e]
+    data.qpos[:] = robot_pose
+    data.qvel[:] = 0
+    mujoco.mj_forward(sim.worlds[e].model, data)
+    sim.robot_pose[e] = robot_pose
+    if human_xy is not None:
+        sim.humans.pos[e, 0] = human_xy
+    if freeze_humans:
+        sim.humans.pause[e] = 10**9
+
+
+def rollout(sim, steps, rng):
+    out = []
+    for _ in range(steps):
+        obs, r, term, trunc = sim.step(rng.uniform(-1, 1, (sim.num_envs, 2)))
+        out.append({k: v.copy() for k, v in obs.items()} | {"reward": r.copy()})
+        if (term | trunc).any():
+            sim.reset(term | trunc)
+    return out
+
+
+def test_same_seed_same_episodes():
+    a, b = make_sim(3, seed=7), make_sim(3, seed=7)
+    oa, ob = a.reset(), b.reset()
+    np.testing.assert_array_equal(a.episode_id, b.episode_id)
+    ra = rollout(a, 60, np.random.default_rng(0))
+    rb = rollout(b, 60, np.random.default_rng(0))
+    for x, y in zip(ra, rb):
+        for k in x:
+            np.testing.assert_array_equal(x[k], y[k])
+    c = make_sim(3, seed=8)
+    c.reset()
+    assert not np.array_equal(c.episode_id, a.episode_id)
+
+
+def test_episode_id_replays_regardless_of_env_slot():
+    a, b = make_sim(1), make_sim(3)
+    a.reset(episode_ids=[11])
+    b.reset(episode_ids=[5, 6, 11])
+    actions = np.random.default_rng(3).uniform(-1, 1, (40, 2))
+    for act in actions:
+        oa, *_ = a.step(act[None])
+        ob, *_ = b.step(np.stack([act, act, act]))
+        np.testing.assert_array_equal(oa["depth"][0], ob["depth"][2])
+        np.testing.assert_array_equal(oa["human_pos"][0], ob["human_pos"][2])
+
+
+def test_resetting_one_env_leaves_the_others_untouched():
+    a, b = make_sim(3, seed=1), make_sim(3, seed=1)
+    a.reset(), b.reset()
+    rng_a, rng_b = np.random.default_rng(0), np.random.default_rng(0)
+    for _ in range(20):
+        a.step(rng_a.uniform(-1, 1, (3, 2)))
+        b.step(rng_b.uniform(-1, 1, (3, 2)))
+    before = {k: v.copy() for k, v in a.obs.items()}
+    obs = a.reset(np.array([True, False, False]))
+    assert a.steps.tolist()[0] == 0 and a.steps.tolist()[1:] == [20, 20]
+    for k in before:
+        np.testing.assert_array_equal(obs[k][1:], before[k][1:])
+    assert not np.array_equal(obs["robot_pose"][0], before["robot_pose"][0])
+    for _ in range(20):
+        act = rng_a.uniform(-1, 1, (3, 2))
+        rng_b.uniform(-1, 1, (3, 2))
+        oa, ra, *_ = a.step(act)
+        ob, rb, *_ = b.step(act)
+        for k in ("depth", "robot_pose", "human_pos", "hgps"):
+            np.testing.assert_array_equal(oa[k][1:], ob[k][1:])
+        np.testing.assert_array_equal(ra[1:], rb[1:])
+
+
+def test_bad_actions_raise_and_out_of_range_is_clipped():
+    sim = make_sim(2)
+    sim.reset()
+    with pytest.raises(ValueError, match=r"NaN or inf in env\(s\) \[1\]"):
+        sim.step([[0.0, 0.0], [np.nan, 0.0]])
+    with pytest.raises(ValueError, match=r"shape \(2, 2\)"):
+        sim.step(np.zeros(2))
+    a, b = make_sim(1), make_sim(1)
+    a.reset(episode_ids=[3]), b.reset(episode_ids=[3])
+    oa, *_ = a.step([[5.0, -7.0]])
+    ob, *_ = b.step([[1.0, -1.0]])
+    np.testing.assert_array_equal(oa["robot_pose"], ob["robot_pose"])
+
+
+def test_bad_config_names_the_key():
+    with pytest.raises(TypeError, match="unknown sim option"):
+        make_config(n_humanz=2)
+    with pytest.raises(ValueError, match="n_humans=4"):
+        make_config(n_humans=4)
+    with pytest.raises(ValueError, match="speed_mode"):
+        make_config(speed_mode="sprint")
+    with pytest.raises(ValueError, match="cameras"):
+        make_config(cameras=["belly"])
+
+
+def test_robot_moves_at_commanded_speed_and_walls_stop_it():
+    sim = make_sim(1, max_steps=4000)
+    sim.reset(episode_ids=[0])
+    nav = sim._nav(sim.worlds[0])
+    # The most open cell: drive 10 steps at full speed, well inside its clearance.
+    i, j = np.unravel_index(np.argmax(np.where(nav.nav, nav.clearance, -1)), nav.nav.shape)
+    start = nav.cell_center((i, j))
+    place(sim, 0, (start[0], start[1], 0.0), human_xy=start + (50.0, 50.0))
+    for _ in range(5):
+        sim.step([[1.0, 0.0]])
+    np.testing.assert_allclose(sim.robot_pose[0], (start[0] + 5 * 1.5 * DT, start[1], 0.0), atol=1e-6)
+    assert sim.forward_speed[0] == pytest.approx(1.5)
+    # Now drive forward for 15 s in every direction: the robot never enters a box.
+    boxes = sim.worlds[0].scene.boxes
+    for yaw in np.linspace(-np.pi, np.pi, 8, endpoint=False):
+        place(sim, 0, (start[0], start[1], yaw), human_xy=start + (50.0, 50.0))
+        for _ in range(375):
+            sim.step([[1.0, 0.0]])
+            x, y = sim.robot_pose[0, :2]
+            gap = np.hypot(np.maximum(0, np.maximum(boxes[:, 0] - x, x - boxes[:, 2])),
+                           np.maximum(0, np.maximum(boxes[:, 1] - y, y - boxes[:, 3])))
+            assert gap.min() > ROBOT_RADIUS - 0.02
+        assert np.hypot(*(sim.robot_pose[0, :2] - start)) > 0.5
+
+
+def test_collision_with_the_humanoid_terminates():
+    sim = make_sim(1)
+    sim.reset(episode_ids=[2])
+    x, y, _ = sim.robot_pose[0]
+    place(sim, 0, (x, y, 0.0), human_xy=(x + COLLISION_DISTANCE - 0.01, y))
+    _, reward, terminated, truncated = sim.step([[0.0, 0.0]])
+    assert terminated[0] and not truncated[0] and reward[0] < -5
+    assert sim.episode_metrics[0]["CR"] == 1.0 and sim.episode_metrics[0]["episode_steps"] == 1
+    with pytest.raises(RuntimeError, match="reset"):
+        sim.step([[0.0, 0.0]])
+
+
+def test_truncation_at_the_step_limit():
+    sim = make_sim(1, max_steps=30)
+    sim.reset(episode_ids=[1])
+    for t in range(30):
+        _, _, term, trunc = sim.step([[0.0, 0.0]])
+        assert trunc[0] == (t == 29) and not term[0]
+    assert sim.episode_metrics[0]["episode_steps"] == 30
+
+
+def test_start_positions_hide_the_humanoid():
+    sim = make_sim(8, split="val")
+    for _ in range(3):
+        sim.reset()
+        for e in range(8):
+            nav = sim._nav(sim.worlds[e])
+            human = sim.humans.pos[e, 0]
+            field = nav.distance_field(human)
+            assert nav.geodesic(field, sim.robot_pose[e, :2]) >= 3.0
+            assert not nav.line_of_sight(sim.robot_pose[e, :2], human)
+
+
+@pytest.mark.parametrize("mode,speed", [("constant", 1.0), ("half", 0.5)])
+def test_humanoid_walks_at_its_speed_mode(mode, speed):
+    sim = make_sim(4, speed_mode=mode, pause_prob=0.0)
+    sim.reset()
+    place_far = [sim.robot_pose[e].copy() for e in range(4)]
+    steps = []
+    for _ in range(100):
+        before = sim.humans.pos[:, 0].copy()
+        obs, _, term, trunc = sim.step(np.zeros((4, 2)))
+        if (term | trunc).any():
+            break
+        steps.append(np.linalg.norm(sim.humans.pos[:, 0] - before, axis=1))
+    steps = np.array(steps)
+    assert steps.max() <= speed * DT + 1e-9
+    assert np.median(steps) == pytest.approx(speed * DT, rel=1e-6)
+    assert place_far  # robots did not move
+    np.testing.assert_allclose(sim.robot_pose, np.array(place_far), atol=1e-9)
+
+
+def test_several_humanoids_and_random_speed():
+    sim = make_sim(2, n_humans=3, speed_mode="random", random_speed_change_prob=0.2)
+    obs = sim.reset()
+    assert sim.humans.pos.shape == (2, 3, 2)
+    for _ in range(30):
+        obs, _, term, trunc = sim.step(np.zeros((2, 2)))
+        if (term | trunc).any():
+            sim.reset(term | trunc)
+    assert len(np.unique(sim.humans.speed_factor)) > 2
+
+
+def test_heuristic_expert_finds_the_humanoid_on_test_scenes():
+    sim = make_sim(4, split="test", max_steps=600)
+    expert = HeuristicExpert(sim)
+    rows = run_episodes(sim, lambda s, o: expert.act(), range(4))
+    assert [r["S"] for r in rows] == [1.0, 1.0, 1.0, 1.0]
+    assert summarize(rows)["SPS"] > 0.7
+    assert summarize(rows)["F"] > 0.3
+
+
+def test_run_episodes_matches_the_episodes_own_bookkeeping():
+    rng = np.random.default_rng(0)
+    random_policy = lambda s, o: rng.uniform(-1, 1, (s.num_envs, 2))  # noqa: E731
+    rows = run_episodes(make_sim(3, max_steps=50), random_policy, [4, 9, 2, 7])
+    assert [r["episode_id"] for r in rows] == [4.0, 9.0, 2.0, 7.0]
+    assert all(1 <= r["episode_steps"] <= 50 for r in rows)
