@@ -21,7 +21,7 @@ def render(scene, robot_pose, humans=np.zeros((0, 2)), cams=(ARM,)):
     depth = np.zeros((1, len(cams), H, W), np.float32)
     hit = np.zeros((1, len(cams), H, W), np.uint8)
     humans = np.asarray(humans, dtype=np.float64).reshape(1, -1, 2)
-    cast_depth_columns(scene.boxes, np.array([0, len(scene.boxes)]), humans, HUMAN_RADIUS, HUMAN_ZC, HUMAN_HALF,
+    cast_depth_columns(np.array([0]), scene.boxes, np.array([0, len(scene.boxes)]), humans, HUMAN_RADIUS, HUMAN_ZC, HUMAN_HALF,
                        poses, cols, rows, MAX, depth, hit)
     return depth[0], hit[0], cols, rows, poses[0]
 

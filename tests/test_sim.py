@@ -212,3 +212,15 @@ def test_run_episodes_matches_the_episodes_own_bookkeeping():
     rows = run_episodes(make_sim(3, max_steps=50), random_policy, [4, 9, 2, 7])
     assert [r["episode_id"] for r in rows] == [4.0, 9.0, 2.0, 7.0]
     assert all(1 <= r["episode_steps"] <= 50 for r in rows)
+
+
+def test_mujoco_depth_engine_renders_the_same_episode():
+    a, b = make_sim(2, depth_engine="columns"), make_sim(2, depth_engine="mujoco")
+    oa, ob = a.reset(), b.reset()
+    rng = np.random.default_rng(0)
+    for _ in range(10):
+        act = rng.uniform(-1, 1, (2, 2))
+        oa, *_ = a.step(act)
+        ob, *_ = b.step(act)
+        np.testing.assert_array_equal(oa["hit_id"], ob["hit_id"])
+        np.testing.assert_allclose(oa["depth"], ob["depth"], atol=1e-5)

@@ -85,25 +85,25 @@ def ray_directions(cam_yaw: float, cols: np.ndarray, rows: np.ndarray) -> np.nda
 
 
 @numba.njit(cache=True, fastmath=False)
-def cast_depth_columns(boxes, box_start, humans, h_radius, h_zc, h_half, cam, cols, rows,
+def cast_depth_columns(envs, boxes, box_start, humans, h_radius, h_zc, h_half, cam, cols, rows,
                        max_depth, depth_out, hit_out):
-    """Render every camera of every env.
+    """Render every camera of the envs listed in ``envs``.
 
     boxes (N, 5) all scenes' boxes stacked; env e owns rows box_start[e]:box_start[e+1].
     humans (E, M, 2) capsule centres; cam (E, K, 4) camera x, y, z, yaw.
     depth_out (E, K, H, W) float32 and hit_out (E, K, H, W) uint8 are filled in place.
     """
-    n_env, n_cam = cam.shape[0], cam.shape[1]
+    n_cam = cam.shape[1]
     width, height = cols.shape[0], rows.shape[0]
     n_hum = humans.shape[1]
     max_boxes = 0
-    for e in range(n_env):
+    for e in envs:
         max_boxes = max(max_boxes, box_start[e + 1] - box_start[e])
     t_near = np.empty(max_boxes)
     t_far = np.empty(max_boxes)
     top = np.empty(max_boxes)
     r2 = h_radius * h_radius
-    for e in range(n_env):
+    for e in envs:
         b0, b1 = box_start[e], box_start[e + 1]
         for k in range(n_cam):
             ox, oy, oz, yaw = cam[e, k, 0], cam[e, k, 1], cam[e, k, 2], cam[e, k, 3]

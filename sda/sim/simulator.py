@@ -69,6 +69,7 @@ class SocialNavSim:
         self._box_start = np.zeros(E + 1, dtype=np.int64)
         self._boxes = np.zeros((0, 5))
         self.obs = {}
+        self._all_envs = np.arange(E)
 
     def seed(self, seed: int):
         """Reseed the streams that draw each env's episode ids."""
@@ -90,7 +91,7 @@ class SocialNavSim:
             eid = int(episode_ids[n]) if episode_ids is not None else int(self._episode_rngs[e].integers(2**31))
             self._reset_env(int(e), eid)
         self._refresh_boxes()
-        self._observe(np.zeros(self.num_envs, dtype=bool))
+        self._observe(np.zeros(self.num_envs, dtype=bool), envs)
         return self.obs
 
     def _nav(self, world) -> NavGrid:
@@ -183,16 +184,17 @@ class SocialNavSim:
         self.forward_speed = ((self.robot_pose[:, :2] - old_xy) * heading).sum(axis=1) / DT
         self.humans.step(DT, self.robot_pose[:, :2])
         self.steps += 1
-        obs = self._observe(np.ones(self.num_envs, dtype=bool))
+        obs = self._observe(np.ones(self.num_envs, dtype=bool), self._all_envs)
         return obs, self.reward, self.terminated, self.truncated
 
-    def _observe(self, stepped: np.ndarray) -> dict:
+    def _observe(self, stepped: np.ndarray, rendered: np.ndarray) -> dict:
+        """Sense and score the current state; only the envs in ``rendered`` are re-rendered."""
         cfg = self.cfg
-        for e in range(self.num_envs):
+        for e in rendered:
             data = self.datas[e]
             data.mocap_pos[self.worlds[e].mocap_ids, :2] = self.humans.pos[e]
             data.mocap_pos[self.worlds[e].mocap_ids, 2] = HUMAN_ZC
-        self._render()
+        self._render(rendered)
         target = self.humans.pos[:, 0]
         rel = target - self.robot_pose[:, :2]
         distance = np.linalg.norm(rel, axis=1)
@@ -247,14 +249,14 @@ class SocialNavSim:
         out["scene_index"] = float(self.scene_index[e])
         return out
 
-    def _render(self):
+    def _render(self, envs: np.ndarray):
         cfg = self.cfg
         poses = camera_poses(self.robot_pose, self.cameras)
         if cfg.depth_engine == "columns":
-            cast_depth_columns(self._boxes, self._box_start, self.humans.pos, HUMAN_RADIUS, HUMAN_ZC, HUMAN_HALF,
+            cast_depth_columns(envs, self._boxes, self._box_start, self.humans.pos, HUMAN_RADIUS, HUMAN_ZC, HUMAN_HALF,
                                poses, self.cols, self.rows, cfg.max_depth, self.depth, self.hit)
             return
-        for e in range(self.num_envs):
+        for e in envs:
             world, data = self.worlds[e], self.datas[e]
             mujoco.mj_kinematics(world.model, data)
             engine = MujocoDepth(world.model, world.geom_hit, world.robot_body)
