@@ -1,0 +1,2 @@
+- episodes=100
+- num_envs=10

@@ -1,0 +1,3 @@
+- agent=random
+- episodes=100
+- num_envs=10
