@@ -85,3 +85,16 @@ def test_torchrl_env_in_parallel_env():
         assert td["next", "depth"].shape == (2, 2, 5, 1, 24, 32)
     finally:
         env.close()
+
+
+def test_torchrl_set_seed_makes_rollouts_repeatable():
+    def run(seed):
+        env = make_torchrl_env(2, max_steps=30)
+        env.set_seed(seed)
+        torch.manual_seed(0)
+        return env.rollout(30, break_when_any_done=False)
+
+    a, b, c = run(3), run(3), run(4)
+    torch.testing.assert_close(a["next", "depth"], b["next", "depth"])
+    torch.testing.assert_close(a["next", "reward"], b["next", "reward"])
+    assert not torch.equal(a["robot_pose"][:, 0], c["robot_pose"][:, 0])

@@ -112,7 +112,7 @@ def test_bad_config_names_the_key():
 def test_robot_moves_at_commanded_speed_and_walls_stop_it():
     sim = make_sim(1, max_steps=4000)
     sim.reset(episode_ids=[0])
-    nav = sim._nav(sim.worlds[0])
+    nav = sim.nav_grid(0)
     # The most open cell: drive 10 steps at full speed, well inside its clearance.
     i, j = np.unravel_index(np.argmax(np.where(nav.nav, nav.clearance, -1)), nav.nav.shape)
     start = nav.cell_center((i, j))
@@ -160,7 +160,7 @@ def test_start_positions_hide_the_humanoid():
     for _ in range(3):
         sim.reset()
         for e in range(8):
-            nav = sim._nav(sim.worlds[e])
+            nav = sim.nav_grid(e)
             human = sim.humans.pos[e, 0]
             field = nav.distance_field(human)
             assert nav.geodesic(field, sim.robot_pose[e, :2]) >= 3.0

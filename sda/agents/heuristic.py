@@ -44,7 +44,7 @@ class HeuristicExpert:
             if np.hypot(human[0] - x, human[1] - y) < self.backup_distance:
                 actions[e] = (-1.0, self._turn(to_human - yaw))
                 continue
-            nav = sim._nav(sim.worlds[e])
+            nav = sim.nav_grid(e)
             path = nav.path(self._field(nav, sim.worlds[e].scene.seed, human), (x, y))
             goal = path[1] if len(path) > 1 else human
             err = _wrap(np.arctan2(goal[1] - y, goal[0] - x) - yaw)

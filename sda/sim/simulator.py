@@ -94,6 +94,10 @@ class SocialNavSim:
         self._observe(np.zeros(self.num_envs, dtype=bool), envs)
         return self.obs
 
+    def nav_grid(self, e: int) -> NavGrid:
+        """Occupancy grid and planner of env ``e``'s current scene (privileged: the map)."""
+        return self._nav(self.worlds[e])
+
     def _nav(self, world) -> NavGrid:
         key = world.scene.seed
         nav = self.navs.get(key)
@@ -116,7 +120,7 @@ class SocialNavSim:
         cells = nav.nav_cells
         humans = nav.cell_center(cells[rng.integers(len(cells), size=cfg.n_humans)])
         fields = [nav.distance_field(h) for h in humans]
-        robot_xy = self._robot_start(nav, rng, humans[0], fields[0])
+        robot_xy = self._robot_start(nav, rng, humans, fields[0])
         yaw = rng.uniform(-np.pi, np.pi)
         data.qpos[:] = (robot_xy[0], robot_xy[1], yaw)
         mujoco.mj_forward(world.model, data)
@@ -130,14 +134,15 @@ class SocialNavSim:
         self.done[e] = False
         self.episode_metrics[e] = None
 
-    def _robot_start(self, nav: NavGrid, rng, human_xy, human_field) -> np.ndarray:
-        """A start at least ``min_start_distance`` (geodesic) from the target humanoid and out
-        of its line of sight; if no candidate qualifies, the farthest one."""
+    def _robot_start(self, nav: NavGrid, rng, humans, target_field) -> np.ndarray:
+        """A start at least ``min_start_distance`` (geodesic) from the target humanoid, out of
+        its line of sight and clear of the others; if none qualifies, the farthest one."""
         cells = nav.nav_cells[rng.integers(len(nav.nav_cells), size=START_CANDIDATES)]
-        geo = human_field[cells[:, 0], cells[:, 1]]
+        geo = target_field[cells[:, 0], cells[:, 1]]
         for ij, g in zip(cells, geo):
             xy = nav.cell_center(ij)
-            if self.cfg.min_start_distance <= g < np.inf and not nav.line_of_sight(xy, human_xy):
+            if (self.cfg.min_start_distance <= g < np.inf and not nav.line_of_sight(xy, humans[0])
+                    and np.linalg.norm(humans - xy, axis=1).min() > 2 * COLLISION_DISTANCE):
                 return xy
         return nav.cell_center(cells[int(np.argmax(np.where(np.isfinite(geo), geo, -1)))])
 
