@@ -1,0 +1,96 @@
+"""Histories: the humanoid's trajectory (stage-1 privileged input) and the robot's own
+recent observations and actions (stage-2 adapter input).
+
+Stacking is TorchRL's ``CatFrames``: it keeps the last N frames per sub-env, newest last,
+and on a (partial) reset fills the reset sub-envs' N slots with their first observation
+(``padding="same"``), as if the humanoid had stood still before the episode began. What
+TorchRL lacks is written here: re-expressing a world-frame trajectory in the robot's
+current frame, and exposing the previous action as an observation.
+"""
+
+from __future__ import annotations
+
+import torch
+from tensordict import TensorDictBase
+from torchrl.data import Bounded, Composite, Unbounded
+from torchrl.envs.transforms import CatFrames, Transform
+
+FRAMES = ("world", "robot")
+
+
+def trajectory_buffer(length: int, frame: str = "world", in_key="human_pos", out_key="human_traj",
+                      pose_key="robot_pose") -> list[Transform]:
+    """Transforms giving the last ``length`` humanoid positions, flattened oldest first:
+    (..., 2 * length). A list, to be spliced into one flat ``Compose`` (TorchRL cannot find
+    the parent env of a ``CatFrames`` inside a nested ``Compose``).
+
+    ``frame="world"`` keeps absolute xy (the paper); ``frame="robot"`` expresses every past
+    position in the robot's current frame (x forward, y left).
+    """
+    if length < 1:
+        raise ValueError(f"trajectory length must be at least 1, got {length}")
+    if frame not in FRAMES:
+        raise ValueError(f"trajectory frame {frame!r} is unknown; expected one of {FRAMES}")
+    parts = [CatFrames(length, dim=-1, in_keys=[in_key], out_keys=[out_key], padding="same")]
+    if frame == "robot":
+        parts.append(RobotFrame(out_key, pose_key))
+    return parts
+
+
+def action_history(length: int, in_key="prev_action", out_key="action_history") -> CatFrames:
+    """Last ``length`` previous actions, flattened oldest first (stage-2 adapter input)."""
+    return CatFrames(length, dim=-1, in_keys=[in_key], out_keys=[out_key], padding="same")
+
+
+def to_robot_frame(points_xy: torch.Tensor, pose: torch.Tensor) -> torch.Tensor:
+    """(..., 2k) world xy points -> the same points in the frame of ``pose`` (..., 3)."""
+    pts = points_xy.unflatten(-1, (-1, 2)) - pose[..., None, :2]
+    c, s = torch.cos(pose[..., 2:3]), torch.sin(pose[..., 2:3])
+    x = c * pts[..., 0] + s * pts[..., 1]
+    y = -s * pts[..., 0] + c * pts[..., 1]
+    return torch.stack([x, y], dim=-1).flatten(-2)
+
+
+class RobotFrame(Transform):
+    """Rewrites a flattened world-frame trajectory in the robot's current frame, in place."""
+
+    def __init__(self, key="human_traj", pose_key="robot_pose"):
+        super().__init__(in_keys=[key, pose_key], out_keys=[key])
+
+    def _call(self, next_tensordict: TensorDictBase) -> TensorDictBase:
+        key, pose_key = self.in_keys
+        next_tensordict.set(key, to_robot_frame(next_tensordict.get(key), next_tensordict.get(pose_key)))
+        return next_tensordict
+
+    forward = _call
+
+    def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:
+        return self._call(tensordict_reset)
+
+    def transform_observation_spec(self, observation_spec: Composite) -> Composite:
+        spec = observation_spec[self.in_keys[0]]
+        observation_spec[self.in_keys[0]] = Unbounded(spec.shape, dtype=spec.dtype, device=spec.device)
+        return observation_spec
+
+
+class PreviousAction(Transform):
+    """Adds ``out_key``: the action that led to this observation (zeros after a reset)."""
+
+    def __init__(self, action_key="action", out_key="prev_action"):
+        super().__init__(in_keys=[action_key], out_keys=[out_key])
+
+    def _step(self, tensordict: TensorDictBase, next_tensordict: TensorDictBase) -> TensorDictBase:
+        next_tensordict.set(self.out_keys[0], tensordict.get(self.in_keys[0]).clone())
+        return next_tensordict
+
+    def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:
+        # Zeros for every sub-env: on a partial reset the env keeps the others' values.
+        spec = self.parent.full_action_spec[self.in_keys[0]]
+        tensordict_reset.set(self.out_keys[0], torch.zeros(spec.shape, dtype=spec.dtype, device=spec.device))
+        return tensordict_reset
+
+    def transform_observation_spec(self, observation_spec: Composite) -> Composite:
+        spec = self.parent.full_action_spec[self.in_keys[0]]
+        observation_spec[self.out_keys[0]] = Bounded(spec.space.low, spec.space.high, spec.shape,
+                                                     dtype=spec.dtype, device=spec.device)
+        return observation_spec

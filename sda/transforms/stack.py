@@ -1,0 +1,73 @@
+"""The perception pipeline as one composition of transforms, chosen by config.
+
+Every experiment of the paper is a different ``TransformsConfig`` over the same batched
+env: the privileged trajectory length (1/5/20/50) and frame, the adapter's action
+history, noise for the robustness tables. Order matters and is fixed here: sensor noise
+acts on raw readings, the detector reads the (noise-free) hit ids and its boxes then get
+their own noise, normalisation comes last.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from torchrl.envs import Compose, InitTracker, ObservationNorm, RewardSum, StepCounter, TransformedEnv
+
+from sda.envs.torchrl_env import make_torchrl_env
+from sda.sim.config import SimConfig
+from sda.transforms.detector import HumanoidDetector
+from sda.transforms.history import FRAMES, PreviousAction, action_history, trajectory_buffer
+from sda.transforms.noise import ActuatorNoise, BoxNoise, RedwoodDepthNoise
+
+
+@dataclass
+class TransformsConfig:
+    detector_mask: bool = False  # also emit the target's pixel mask as "human_mask"
+    traj_length: int = 20  # humanoid positions in "human_traj"; 0: no trajectory
+    traj_frame: str = "world"
+    action_history: int = 0  # previous actions in "action_history"; 0: none
+    depth_noise: float = 0.0  # Redwood noise multiplier; 0: off
+    bbox_noise: float = 0.0  # std of detector-box noise (image fractions); 0: off
+    action_noise: float = 0.0  # std of actuator noise (action units); 0: off
+    noise_seed: int = 0
+    normalize_depth: bool = True  # depth / max_depth, into [0, 1]
+
+    def validate(self) -> "TransformsConfig":
+        if self.traj_length < 0 or self.action_history < 0:
+            raise ValueError("transforms config: traj_length and action_history must be >= 0, got "
+                             f"{self.traj_length} and {self.action_history}")
+        if self.traj_frame not in FRAMES:
+            raise ValueError(f"transforms config: traj_frame={self.traj_frame!r} is invalid: one of {FRAMES}")
+        for key in ("depth_noise", "bbox_noise", "action_noise"):
+            if getattr(self, key) < 0:
+                raise ValueError(f"transforms config: {key}={getattr(self, key)} is invalid: must be >= 0")
+        return self
+
+
+def build_transforms(cfg: TransformsConfig, sim: SimConfig) -> Compose:
+    cfg.validate()
+    seed = cfg.noise_seed
+    parts = []
+    if cfg.action_noise > 0:
+        parts.append(ActuatorNoise(cfg.action_noise, seed=seed + 2))
+    if cfg.depth_noise > 0:
+        parts.append(RedwoodDepthNoise(cfg.depth_noise, seed=seed))
+    parts.append(HumanoidDetector(mask_key="human_mask" if cfg.detector_mask else None))
+    if cfg.bbox_noise > 0:
+        parts.append(BoxNoise(cfg.bbox_noise, seed=seed + 1))
+    if cfg.traj_length > 0:
+        parts += trajectory_buffer(cfg.traj_length, cfg.traj_frame)
+    parts.append(PreviousAction())
+    if cfg.action_history > 0:
+        parts.append(action_history(cfg.action_history))
+    if cfg.normalize_depth:
+        parts.append(ObservationNorm(loc=0.0, scale=1.0 / sim.max_depth, in_keys=["depth"], standard_normal=False))
+    parts += [InitTracker(), StepCounter(), RewardSum()]
+    return Compose(*parts)
+
+
+def make_env(num_envs: int, sim: SimConfig, transforms: TransformsConfig, seed: int = 0,
+             device="cpu") -> TransformedEnv:
+    """The batched env with the configured transform stack."""
+    base = make_torchrl_env(num_envs, seed=seed, device=device, **sim.to_dict())
+    return TransformedEnv(base, build_transforms(transforms, sim))
