@@ -74,13 +74,23 @@ class RobotFrame(Transform):
 
 
 class PreviousAction(Transform):
-    """Adds ``out_key``: the action that led to this observation (zeros after a reset)."""
+    """Adds ``out_key``: the action the policy chose at the last step (zeros after a reset).
+
+    It records the action on its way into the env, before the inverse transforms of the
+    transforms placed *before* it in a ``Compose`` (actuator noise, for one) change it:
+    the policy knows its command, not what the motors made of it.
+    """
+
+    STASH = "policy_action"
 
     def __init__(self, action_key="action", out_key="prev_action"):
         super().__init__(in_keys=[action_key], out_keys=[out_key])
 
+    def _inv_call(self, tensordict: TensorDictBase) -> TensorDictBase:
+        return tensordict.set(self.STASH, tensordict.get(self.in_keys[0]).clone())
+
     def _step(self, tensordict: TensorDictBase, next_tensordict: TensorDictBase) -> TensorDictBase:
-        next_tensordict.set(self.out_keys[0], tensordict.get(self.in_keys[0]).clone())
+        next_tensordict.set(self.out_keys[0], tensordict.get(self.STASH))
         return next_tensordict
 
     def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:

@@ -36,14 +36,14 @@ class _Seeded(Transform):
     def _randn(self, shape, like: torch.Tensor) -> torch.Tensor:
         return torch.randn(shape, generator=self.generator).to(device=like.device, dtype=like.dtype)
 
-    def __getstate__(self):
-        state = self.__dict__.copy()
+    def __getstate__(self):  # torch.Generator does not pickle; its state does
+        state = super().__getstate__()
         state["generator"] = self.generator.get_state()
         return state
 
     def __setstate__(self, state):
         generator_state = state.pop("generator")
-        self.__dict__.update(state)
+        super().__setstate__(state)
         self.generator = torch.Generator()
         self.generator.set_state(generator_state)
 
