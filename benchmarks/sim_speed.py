@@ -2,10 +2,12 @@
 
     python benchmarks/sim_speed.py [--envs 32] [--steps 300]
 
-Prints env steps/s of the batched TorchRL env (random policy, default sensors), of the
+Prints env steps/s of the batched TorchRL env (random policy, default sensors), bare and
+with the default transform stack (``sda.transforms.TransformsConfig()``), of the
 gymnasium env, and of the raw primitives a step stands for (``mj_step`` plus
 ``mj_multiRay`` for the same depth rays), their ratio, reset costs and resident memory
-per sub-env. Runs on one thread; the last line is one JSON object.
+per sub-env. Runs on one thread; the TorchRL figures are the best of three interleaved
+runs. The last line is one JSON object.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from sda.sim.config import make_config
 from sda.sim.raycast import camera_poses, ray_directions
 from sda.sim.simulator import SocialNavSim
 from sda.sim.world import SUBSTEPS
+from sda.transforms import TransformsConfig, make_env
 
 
 def rss_mb() -> float:
@@ -32,8 +35,12 @@ def rss_mb() -> float:
         return int(f.read().split()[1]) * resource.getpagesize() / 2**20
 
 
-def torchrl_steps_per_s(num_envs: int, steps: int) -> float:
-    env = make_torchrl_env(num_envs, seed=0)
+def torchrl_steps_per_s(num_envs: int, steps: int, transformed: bool = False) -> float:
+    """Random-policy steps/s of the batched env, bare or with the default transform stack."""
+    if transformed:
+        env = make_env(num_envs, make_config(), TransformsConfig(), seed=0)
+    else:
+        env = make_torchrl_env(num_envs, seed=0)
     td = env.reset()
     gen = torch.Generator().manual_seed(0)
     action = lambda: torch.rand(num_envs, 2, generator=gen) * 2 - 1  # noqa: E731
@@ -125,7 +132,11 @@ def main():
             sim.reset(term | trunc)
     rss_per_env = (rss_mb() - base) / args.envs
 
-    env_sps = torchrl_steps_per_s(args.envs, args.steps)
+    # Interleaved, best of three: the machine is shared and single runs are noisy.
+    env_sps = stack_sps = 0.0
+    for _ in range(3):
+        env_sps = max(env_sps, torchrl_steps_per_s(args.envs, args.steps))
+        stack_sps = max(stack_sps, torchrl_steps_per_s(args.envs, args.steps, transformed=True))
     start = time.perf_counter()
     for _ in range(args.steps):
         _, _, term, trunc = sim.step(rng.uniform(-1, 1, (args.envs, 2)))
@@ -138,6 +149,8 @@ def main():
     load = scene_load_cost(sim)
 
     print(f"batched TorchRL env ({args.envs} sub-envs): {env_sps:10.0f} env steps/s")
+    print(f"... with default transforms:        {stack_sps:10.0f} env steps/s "
+          f"(transforms add {env_sps / stack_sps - 1:.0%} to a step)")
     print(f"bare SocialNavSim   ({args.envs} sub-envs): {sim_sps:10.0f} env steps/s")
     print(f"gymnasium env (1 env):              {gym_sps:10.0f} env steps/s")
     print(f"raw mj_step + mj_multiRay:          {raw_sps:10.0f} env steps/s")
@@ -147,6 +160,8 @@ def main():
     print(f"resident memory per sub-env: {rss_per_env:.1f} MB")
     print(json.dumps({
         "env_steps_per_s": round(env_sps, 1),
+        "transformed_env_steps_per_s": round(stack_sps, 1),
+        "transform_overhead": round(env_sps / stack_sps - 1, 3),
         "sim_steps_per_s": round(sim_sps, 1),
         "gym_steps_per_s": round(gym_sps, 1),
         "raw_steps_per_s": round(raw_sps, 1),

@@ -32,6 +32,15 @@ def test_detector_boxes_on_a_hand_made_batch():
     assert out["human_mask"][0].sum() == 6 and out["human_mask"][1].sum() == 0
 
 
+def test_detector_cpu_loop_equals_the_torch_ops():
+    from sda.transforms.detector import _bbox_torch, target_bbox
+    gen = torch.Generator().manual_seed(0)
+    hit = torch.randint(0, 5, (64, 2, 7, 9), generator=gen, dtype=torch.uint8)
+    hit[:8] = HIT_STATIC  # no target anywhere
+    hit[8:16, :, 2:5, 3] = HIT_HUMANOID  # one column
+    torch.testing.assert_close(target_bbox(hit), _bbox_torch(hit, HIT_HUMANOID))
+
+
 def test_detector_in_a_transformed_env_and_pickles():
     env = TransformedEnv(make_torchrl_env(2, max_steps=20), HumanoidDetector(mask_key="human_mask"))
     check_env_specs(env)

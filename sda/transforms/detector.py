@@ -9,6 +9,8 @@ target. Stateless, so a reset only recomputes it.
 
 from __future__ import annotations
 
+import numba
+import numpy as np
 import torch
 from tensordict import TensorDictBase
 from torchrl.data import Bounded, Composite
@@ -18,17 +20,49 @@ from sda.sim.raycast import HIT_HUMANOID
 
 
 def target_bbox(hit_id: torch.Tensor, target: int = HIT_HUMANOID) -> torch.Tensor:
-    """(..., H, W) hit ids -> (..., 5) boxes ``[x1, y1, x2, y2, visible]``."""
+    """(..., H, W) hit ids -> (..., 5) boxes ``[x1, y1, x2, y2, visible]``.
+
+    On the CPU a compiled loop does it in one pass (a dozen small torch ops cost more than
+    the whole image scan); elsewhere the same result comes from torch ops.
+    """
+    if hit_id.device.type == "cpu":
+        flat = hit_id.reshape(-1, *hit_id.shape[-2:]).numpy()
+        return torch.from_numpy(_bbox_loop(flat, target)).reshape(hit_id.shape[:-2] + (5,))
+    return _bbox_torch(hit_id, target)
+
+
+@numba.njit(cache=True)
+def _bbox_loop(hit, target):
+    n, height, width = hit.shape
+    out = np.zeros((n, 5), dtype=np.float32)
+    for i in range(n):
+        x1, y1, x2, y2 = width, height, -1, -1
+        for r in range(height):
+            for c in range(width):
+                if hit[i, r, c] == target:
+                    x1, x2 = min(x1, c), max(x2, c)
+                    y1, y2 = min(y1, r), max(y2, r)
+        if x2 >= 0:
+            out[i, 0], out[i, 1] = x1 / width, y1 / height
+            out[i, 2], out[i, 3] = (x2 + 1) / width, (y2 + 1) / height
+            out[i, 4] = 1.0
+    return out
+
+
+def _bbox_torch(hit_id: torch.Tensor, target: int) -> torch.Tensor:
     mask = hit_id == target
     height, width = mask.shape[-2:]
     rows, cols = mask.any(-1), mask.any(-2)
-    visible = rows.any(-1)
-    first = lambda m: m.float().argmax(-1)  # noqa: E731  (argmax returns the first maximum)
-    last = lambda m: m.shape[-1] - 1 - m.flip(-1).float().argmax(-1)  # noqa: E731
-    box = torch.stack([first(cols) / width, first(rows) / height,
-                       (last(cols) + 1) / width, (last(rows) + 1) / height, torch.ones_like(visible, dtype=torch.float32)],
-                      dim=-1)
-    return torch.where(visible[..., None], box, torch.zeros_like(box))
+    r = torch.arange(height, device=mask.device)
+    c = torch.arange(width, device=mask.device)
+    y1 = torch.where(rows, r, height).amin(-1)
+    y2 = torch.where(rows, r, -1).amax(-1) + 1
+    x1 = torch.where(cols, c, width).amin(-1)
+    x2 = torch.where(cols, c, -1).amax(-1) + 1
+    visible = y2 > 0
+    scale = torch.tensor([width, height, width, height], dtype=torch.float32, device=mask.device)
+    box = torch.cat([torch.stack([x1, y1, x2, y2], -1) / scale, visible[..., None].float()], -1)
+    return box * visible[..., None]
 
 
 class HumanoidDetector(Transform):
