@@ -1,54 +1,44 @@
-"""Entry point. For now it runs an agent (the heuristic expert by default) on fixed
-episodes of a split and prints the paper's metrics; the stage-1 and stage-2 trainers
-come in through the same config tree.
+"""Training entry point: ``python train.py +exp=traj20`` trains SDA stage 1.
 
-    python train.py                       # heuristic expert, 8 test episodes
-    python train.py agent=random episodes=32 env.n_humans=2
+    python train.py                               # stage 1, default model, small budget
+    python train.py +exp=traj20 total_frames=2000000
+    python train.py +exp=traj20 resume=true hydra.run.dir=outputs/<that run>
+    python train.py -m +exp=traj1,traj5,traj20,traj50   # a sweep (Hydra multirun)
+
+Outputs (CSV curves, wandb offline run, checkpoints) go to Hydra's run directory.
 """
 
 from __future__ import annotations
 
-import csv
-import logging
 from pathlib import Path
 
 import hydra
-import numpy as np
 from hydra.core.hydra_config import HydraConfig
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 
-from sda.agents.heuristic import HeuristicExpert
-from sda.config import AGENTS, register_configs, sim_config
-from sda.eval.rollout import run_episodes
-from sda.eval.tables import metrics_table
-from sda.sim.simulator import SocialNavSim
+from sda.config import register_configs, sim_config, to_dataclass
+from sda.models.config import ModelConfig
+from sda.train.config import PPOConfig
+from sda.train.logs import RunLogger
+from sda.train.stage1 import run_stage1
+from sda.transforms.stack import TransformsConfig
 
-log = logging.getLogger(__name__)
 register_configs()
-
-
-def make_policy(name: str, sim: SocialNavSim, seed: int):
-    if name == "heuristic":
-        expert = HeuristicExpert(sim)
-        return lambda s, obs: expert.act()
-    if name == "random":
-        rng = np.random.default_rng(seed)
-        return lambda s, obs: rng.uniform(-1, 1, (s.num_envs, 2))
-    raise ValueError(f"agent={name!r} is unknown; expected one of {AGENTS}")
 
 
 @hydra.main(version_base=None, config_path="conf", config_name="config")
 def main(cfg: DictConfig) -> None:
-    sim = SocialNavSim(sim_config(cfg), num_envs=cfg.num_envs, seed=cfg.seed)
-    policy = make_policy(cfg.agent, sim, cfg.seed)
-    rows = run_episodes(sim, policy, range(cfg.episodes))
-    out = Path(HydraConfig.get().runtime.output_dir)
-    with open(out / "episodes.csv", "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
-    print(metrics_table({f"{cfg.agent} ({cfg.env.split}, {cfg.episodes} episodes)": rows}))
-    log.info("per-episode metrics written to %s", out / "episodes.csv")
+    if cfg.stage != 1:
+        raise ValueError(f"stage={cfg.stage}: only stage 1 is implemented so far")
+    out_dir = Path(HydraConfig.get().runtime.output_dir)
+    plain = OmegaConf.to_container(cfg, resolve=True)
+    logger = RunLogger(out_dir, cfg.exp_name, list(cfg.logger.backends), cfg.logger.project, cfg.logger.wandb_mode,
+                       cfg.logger.progress, config=plain)
+    try:
+        run_stage1(plain, sim_config(cfg.env), to_dataclass(cfg.transforms, TransformsConfig),
+                   to_dataclass(cfg.model, ModelConfig), to_dataclass(cfg.algo, PPOConfig), out_dir, logger)
+    finally:
+        logger.close()
 
 
 if __name__ == "__main__":

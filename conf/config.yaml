@@ -1,11 +1,17 @@
-# Top-level config; its schema is sda.config.MainConfig (a wrong key or type fails at start).
+# Training config; schema sda.config.TrainConfig (a wrong key or type fails at start).
+# Groups: env/, model/, algo/, logger/, and exp/ (one file per stage-1 row of the paper).
 defaults:
-  - main_schema
+  - train_schema
+  - env: train
+  - model: sda
+  - algo: ppo
+  - logger: offline
   - _self_
 
-agent: heuristic
-episodes: 8
-num_envs: 4
+exp_name: default
+stage: 1
+total_frames: 20000
+checkpoint_every: 10000
+resume: false
 seed: 0
-env:
-  split: test
+device: cpu

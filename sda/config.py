@@ -1,7 +1,7 @@
-"""Structured (dataclass) schema of the top-level Hydra config.
+"""Structured (dataclass) schema of the Hydra configs.
 
 Registered in Hydra's ConfigStore so a misspelt key or a wrong type fails at start with
-Hydra's own message; ``conf/config.yaml`` fills it.
+Hydra's own message. ``conf/config.yaml`` (training) and ``conf/evaluate.yaml`` fill them.
 """
 
 from __future__ import annotations
@@ -11,13 +11,32 @@ from dataclasses import dataclass, field
 from hydra.core.config_store import ConfigStore
 from omegaconf import OmegaConf
 
+from sda.models.config import ModelConfig
 from sda.sim.config import RewardConfig, SimConfig, make_config
+from sda.train.config import LoggerConfig, PPOConfig
+from sda.transforms.stack import TransformsConfig
 
 AGENTS = ("heuristic", "random")
 
 
 @dataclass
-class MainConfig:
+class TrainConfig:
+    exp_name: str = "default"
+    stage: int = 1
+    total_frames: int = 20_000
+    checkpoint_every: int = 10_000  # frames; rounded down to whole batches
+    resume: bool = False
+    seed: int = 0
+    device: str = "cpu"
+    env: SimConfig = field(default_factory=SimConfig)
+    transforms: TransformsConfig = field(default_factory=TransformsConfig)
+    model: ModelConfig = field(default_factory=ModelConfig)
+    algo: PPOConfig = field(default_factory=PPOConfig)
+    logger: LoggerConfig = field(default_factory=LoggerConfig)
+
+
+@dataclass
+class EvalConfig:
     env: SimConfig = field(default_factory=lambda: SimConfig(split="test"))
     agent: str = "heuristic"
     episodes: int = 8  # evaluated episodes: ids 0 .. episodes-1 of env.split
@@ -27,11 +46,17 @@ class MainConfig:
 
 def register_configs():
     cs = ConfigStore.instance()
-    cs.store(name="main_schema", node=MainConfig)
+    cs.store(name="train_schema", node=TrainConfig)
+    cs.store(name="eval_schema", node=EvalConfig)
 
 
-def sim_config(cfg) -> SimConfig:
-    """The validated SimConfig inside a Hydra config node."""
-    env = OmegaConf.to_container(cfg.env, resolve=True)
+def sim_config(node) -> SimConfig:
+    """The validated SimConfig of a Hydra ``env`` node."""
+    env = OmegaConf.to_container(node, resolve=True)
     env["reward"] = RewardConfig(**env["reward"])
     return make_config(**env)
+
+
+def to_dataclass(node, cls):
+    """A plain dataclass instance from a Hydra node of that schema."""
+    return cls(**OmegaConf.to_container(node, resolve=True))

@@ -54,6 +54,8 @@ class SimConfig:
     yield_speed: float = 0.1
     success_follow_steps: int = 400
     min_start_distance: float = 3.0  # geodesic metres between robot and humanoid at start
+    max_start_distance: float = 0.0  # ... and at most this far; 0: no limit
+    start_hidden: bool = True  # the humanoid starts out of the robot's line of sight
     detect_min_pixels: int = 1
     scene_cache: int = 256
     reward: RewardConfig = field(default_factory=RewardConfig)
@@ -84,6 +86,8 @@ class SimConfig:
         need(0 < self.follow_min < self.follow_max, "follow_min", "0 < follow_min < follow_max")
         need(-1 <= self.facing_cos <= 1, "facing_cos", "a cosine in [-1, 1]")
         need(self.min_start_distance >= 0, "min_start_distance", "non-negative")
+        need(self.max_start_distance == 0 or self.max_start_distance > self.min_start_distance,
+             "max_start_distance", "0 (no limit) or above min_start_distance")
         need(self.detect_min_pixels >= 1, "detect_min_pixels", "at least 1")
         need(self.scene_cache >= 1, "scene_cache", "at least 1")
         return self

@@ -135,16 +135,20 @@ class SocialNavSim:
         self.episode_metrics[e] = None
 
     def _robot_start(self, nav: NavGrid, rng, humans, target_field) -> np.ndarray:
-        """A start at least ``min_start_distance`` (geodesic) from the target humanoid, out of
-        its line of sight and clear of the others; if none qualifies, the farthest one."""
+        """A start within [min_start_distance, max_start_distance] (geodesic) of the target
+        humanoid, out of its line of sight if ``start_hidden``, and clear of every humanoid;
+        if no candidate qualifies, the one whose distance is nearest to that range."""
+        cfg = self.cfg
+        far = cfg.max_start_distance or np.inf
         cells = nav.nav_cells[rng.integers(len(nav.nav_cells), size=START_CANDIDATES)]
         geo = target_field[cells[:, 0], cells[:, 1]]
         for ij, g in zip(cells, geo):
             xy = nav.cell_center(ij)
-            if (self.cfg.min_start_distance <= g < np.inf and not nav.line_of_sight(xy, humans[0])
-                    and np.linalg.norm(humans - xy, axis=1).min() > 2 * COLLISION_DISTANCE):
+            if (cfg.min_start_distance <= g <= far and np.linalg.norm(humans - xy, axis=1).min() > 2 * COLLISION_DISTANCE
+                    and not (cfg.start_hidden and nav.line_of_sight(xy, humans[0]))):
                 return xy
-        return nav.cell_center(cells[int(np.argmax(np.where(np.isfinite(geo), geo, -1)))])
+        miss = np.where(np.isfinite(geo), np.maximum(cfg.min_start_distance - geo, geo - far), np.inf)
+        return nav.cell_center(cells[int(np.argmin(miss))])
 
     def _refresh_boxes(self):
         counts = [len(w.scene.boxes) for w in self.worlds]

@@ -1,0 +1,4 @@
+# The paper's task on the training scenes (see sda/sim/config.py for every field).
+split: train
+n_humans: 1
+speed_mode: constant

@@ -1,0 +1,2 @@
+backends: [csv, wandb]
+wandb_mode: offline

@@ -1,0 +1,72 @@
+"""Perception and trajectory encoders (plain torch modules; nothing here knows MuJoCo)."""
+
+from __future__ import annotations
+
+import math
+
+import torch
+from torch import nn
+
+
+class ResidualBlock(nn.Module):
+    def __init__(self, channels: int):
+        super().__init__()
+        self.conv1 = nn.Conv2d(channels, channels, 3, padding=1)
+        self.conv2 = nn.Conv2d(channels, channels, 3, padding=1)
+
+    def forward(self, x):
+        return torch.relu(x + self.conv2(torch.relu(self.conv1(x))))
+
+
+class PerceptionEncoder(nn.Module):
+    """A small ResNet over the depth cameras (stacked as channels) plus the detector boxes.
+
+    Trained from scratch, as in the paper, but sized for CPU training: two stride-2 stages
+    with one residual block each.
+    """
+
+    def __init__(self, cameras: int, height: int, width: int, channels: int, out_dim: int):
+        super().__init__()
+        c1, c2 = channels, 2 * channels
+        self.cnn = nn.Sequential(
+            nn.Conv2d(cameras, c1, 3, stride=2, padding=1), nn.ReLU(), ResidualBlock(c1),
+            nn.Conv2d(c1, c2, 3, stride=2, padding=1), nn.ReLU(), ResidualBlock(c2),
+            nn.Flatten(),
+        )
+        flat = c2 * math.ceil(math.ceil(height / 2) / 2) * math.ceil(math.ceil(width / 2) / 2)
+        self.head = nn.Sequential(nn.Linear(flat + 5 * cameras, out_dim), nn.ReLU())
+
+    def forward(self, depth: torch.Tensor, bbox: torch.Tensor) -> torch.Tensor:
+        lead = depth.shape[:-3]
+        x = self.cnn(depth.reshape(-1, *depth.shape[-3:]))
+        x = torch.cat([x, bbox.reshape(-1, bbox.shape[-2] * bbox.shape[-1])], dim=-1)
+        return self.head(x).reshape(*lead, -1)
+
+
+class MLPTrajectoryEncoder(nn.Module):
+    """mu: a 3-layer MLP over the flattened last N humanoid positions (the paper's)."""
+
+    def __init__(self, length: int, hidden: int, latent: int):
+        super().__init__()
+        self.net = nn.Sequential(nn.Linear(2 * length, hidden), nn.ReLU(), nn.Linear(hidden, hidden), nn.ReLU(),
+                                 nn.Linear(hidden, latent))
+
+    def forward(self, traj: torch.Tensor) -> torch.Tensor:
+        return self.net(traj)
+
+
+class TransformerTrajectoryEncoder(nn.Module):
+    """mu as a Transformer encoder over the N positions (tokens), mean-pooled."""
+
+    def __init__(self, length: int, hidden: int, latent: int, d_model: int = 64, layers: int = 2, heads: int = 4):
+        super().__init__()
+        self.embed = nn.Linear(2, d_model)
+        self.position = nn.Parameter(torch.zeros(length, d_model))
+        layer = nn.TransformerEncoderLayer(d_model, heads, dim_feedforward=hidden, batch_first=True, dropout=0.0)
+        self.encoder = nn.TransformerEncoder(layer, layers, enable_nested_tensor=False)
+        self.out = nn.Linear(d_model, latent)
+
+    def forward(self, traj: torch.Tensor) -> torch.Tensor:
+        lead = traj.shape[:-1]
+        tokens = self.embed(traj.reshape(-1, traj.shape[-1] // 2, 2)) + self.position
+        return self.out(self.encoder(tokens).mean(dim=1)).reshape(*lead, -1)

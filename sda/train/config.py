@@ -1,0 +1,46 @@
+"""PPO and logging hyper-parameters (Hydra schema groups ``algo`` and ``logger``)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+
+@dataclass
+class PPOConfig:
+    num_envs: int = 32  # sub-envs per collector worker, stepped as one batch
+    workers: int = 1  # collector processes; > 1 uses MultiSyncCollector
+    rollout_steps: int = 64  # steps per sub-env per batch: frames_per_batch = envs * workers * steps
+    epochs: int = 2
+    minibatches: int = 2  # each a set of whole sub-env sequences (the LSTM needs them)
+    lr: float = 2.5e-4
+    anneal_lr: bool = False
+    gamma: float = 0.99
+    lmbda: float = 0.95
+    clip_epsilon: float = 0.2
+    entropy_coef: float = 0.01
+    critic_coef: float = 0.5
+    max_grad_norm: float = 0.5
+
+    @property
+    def frames_per_batch(self) -> int:
+        return self.num_envs * self.workers * self.rollout_steps
+
+    def validate(self) -> "PPOConfig":
+        for key in ("num_envs", "workers", "rollout_steps", "epochs", "minibatches"):
+            if getattr(self, key) < 1:
+                raise ValueError(f"algo config: {key}={getattr(self, key)} is invalid: must be >= 1")
+        if (self.num_envs * self.workers) % self.minibatches:
+            raise ValueError(f"algo config: minibatches={self.minibatches} must divide the "
+                             f"{self.num_envs * self.workers} sub-env sequences of a batch")
+        for key in ("lr", "gamma", "lmbda", "clip_epsilon", "max_grad_norm"):
+            if getattr(self, key) <= 0:
+                raise ValueError(f"algo config: {key}={getattr(self, key)} is invalid: must be > 0")
+        return self
+
+
+@dataclass
+class LoggerConfig:
+    backends: list[str] = field(default_factory=lambda: ["csv", "wandb"])
+    project: str = "sda"
+    wandb_mode: str = "offline"  # offline by default: no account or network needed
+    progress: bool = True  # a tqdm bar with frames/s and ETA
