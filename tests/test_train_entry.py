@@ -1,18 +1,31 @@
+"""The two entry points, run as a user runs them (subprocesses, Hydra command lines)."""
+
 import csv
+import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+TINY = ["env=easy", "logger=csv", "logger.progress=false", "algo.num_envs=4", "algo.rollout_steps=16",
+        "algo.minibatches=2", "model.hidden_size=32", "model.cnn_channels=4", "model.perception_dim=32"]
 
 
-def run(*overrides, cwd):
-    return subprocess.run([sys.executable, str(ROOT / "train.py"), *overrides, f"hydra.run.dir={cwd}"],
-                          capture_output=True, text=True, cwd=ROOT, timeout=300)
+def run(script, *overrides, cwd, wait=True):
+    cmd = [sys.executable, str(ROOT / script), *overrides, f"hydra.run.dir={cwd}"]
+    if not wait:
+        return subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=600)
 
 
-def test_main_job_prints_the_metrics_table_and_writes_episodes(tmp_path):
-    proc = run("episodes=3", "num_envs=3", "env.max_steps=200", cwd=tmp_path)
+def curve(run_dir, name):
+    return (Path(run_dir) / "csv" / "scalars" / f"{name}.csv").read_text().splitlines()
+
+
+def test_evaluate_prints_the_metrics_table_and_writes_episodes(tmp_path):
+    proc = run("evaluate.py", "episodes=3", "num_envs=3", "env.max_steps=200", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     assert "| heuristic (test, 3 episodes) |" in proc.stdout
     rows = list(csv.DictReader(open(tmp_path / "episodes.csv")))
@@ -20,10 +33,48 @@ def test_main_job_prints_the_metrics_table_and_writes_episodes(tmp_path):
     assert all(float(r["episode_steps"]) <= 200 for r in rows)
 
 
-def test_main_job_rejects_bad_config(tmp_path):
-    proc = run("envv.split=val", cwd=tmp_path)
-    assert proc.returncode != 0 and "Key 'envv' not in 'MainConfig'" in proc.stderr
-    proc = run("env.speed_mode=sprint", cwd=tmp_path)
-    assert proc.returncode != 0 and "speed_mode" in proc.stderr
-    proc = run("agent=ppo", cwd=tmp_path)
+def test_entry_points_reject_bad_config(tmp_path):
+    proc = run("evaluate.py", "envv.split=val", cwd=tmp_path)
+    assert proc.returncode != 0 and "Key 'envv' not in 'EvalConfig'" in proc.stderr
+    proc = run("evaluate.py", "agent=ppo", cwd=tmp_path)
     assert proc.returncode != 0 and "agent='ppo' is unknown" in proc.stderr
+    proc = run("train.py", "+exp=traj20", "modle.hidden_size=3", cwd=tmp_path)
+    assert proc.returncode != 0 and "Key 'modle' not in 'TrainConfig'" in proc.stderr
+    proc = run("train.py", "+exp=traj20", "total_frames=many", cwd=tmp_path)
+    assert proc.returncode != 0 and "total_frames" in proc.stderr
+    proc = run("train.py", "+exp=traj21", cwd=tmp_path)
+    assert proc.returncode != 0 and "traj21" in proc.stderr
+    proc = run("train.py", "model.traj_encoder=cnn", *TINY, cwd=tmp_path)
+    assert proc.returncode != 0 and "traj_encoder" in proc.stderr
+
+
+def test_train_writes_curves_and_checkpoints(tmp_path):
+    proc = run("train.py", "+exp=traj5", *TINY, "total_frames=128", "checkpoint_every=64", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert sorted(p.name for p in (tmp_path / "checkpoints").iterdir()) == [
+        "ckpt_000000000064.pt", "ckpt_000000000128.pt"]
+    assert [r.split(",")[0] for r in curve(tmp_path, "train/loss_objective")] == ["64", "128"]
+
+
+def test_killed_run_resumes_on_the_same_curve(tmp_path):
+    args = ["+exp=traj5", *TINY, "total_frames=512", "checkpoint_every=128", "seed=3"]
+    whole = tmp_path / "whole"
+    assert run("train.py", *args, cwd=whole).returncode == 0
+    cut = tmp_path / "cut"
+    proc = run("train.py", *args, cwd=cut, wait=False)
+    deadline = time.time() + 300
+    while not list((cut / "checkpoints").glob("ckpt_*.pt")) and time.time() < deadline:
+        time.sleep(0.05)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    saved = sorted((cut / "checkpoints").glob("ckpt_*.pt"))
+    assert saved and saved[-1].name != "ckpt_000000000512.pt", "the run ended before it could be killed"
+    resumed = run("train.py", *args, "resume=true", cwd=cut)
+    assert resumed.returncode == 0, resumed.stderr
+    for name in ("train/loss_objective", "train/loss_critic", "train/kl_approx"):
+        assert curve(cut, name) == curve(whole, name), name
+
+
+def test_resume_without_a_checkpoint_says_so(tmp_path):
+    proc = run("train.py", *TINY, "resume=true", cwd=tmp_path)
+    assert proc.returncode != 0 and "no checkpoint under" in proc.stderr

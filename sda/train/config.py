@@ -20,6 +20,7 @@ class PPOConfig:
     entropy_coef: float = 0.01
     critic_coef: float = 0.5
     max_grad_norm: float = 0.5
+    reward_scale: float = 0.1  # rewards seen by PPO (not the logged returns) are multiplied by this
 
     @property
     def frames_per_batch(self) -> int:
@@ -32,7 +33,7 @@ class PPOConfig:
         if (self.num_envs * self.workers) % self.minibatches:
             raise ValueError(f"algo config: minibatches={self.minibatches} must divide the "
                              f"{self.num_envs * self.workers} sub-env sequences of a batch")
-        for key in ("lr", "gamma", "lmbda", "clip_epsilon", "max_grad_norm"):
+        for key in ("lr", "gamma", "lmbda", "clip_epsilon", "max_grad_norm", "reward_scale"):
             if getattr(self, key) <= 0:
                 raise ValueError(f"algo config: {key}={getattr(self, key)} is invalid: must be > 0")
         return self

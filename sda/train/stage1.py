@@ -20,6 +20,7 @@ from pathlib import Path
 import torch
 from tensordict import TensorDict
 from torchrl.collectors import Collector, MultiSyncCollector
+from torchrl.envs import RewardScaling
 from torchrl.data import LazyTensorStorage, SamplerWithoutReplacement, TensorDictReplayBuffer
 from torchrl.modules import set_recurrent_mode
 from torchrl.objectives import ClipPPOLoss
@@ -44,10 +45,15 @@ def obs_shape(sim: SimConfig, transforms: TransformsConfig) -> ObsShape:
     return ObsShape(len(sim.cameras), sim.depth_height, sim.depth_width, transforms.traj_length)
 
 
-def make_training_env(sim: SimConfig, transforms: TransformsConfig, primer, num_envs: int, seed: int, device: str):
-    """One collector worker's env: the transform stack plus the recurrent-state primer."""
+def make_training_env(sim: SimConfig, transforms: TransformsConfig, primer, num_envs: int, seed: int, device: str,
+                      reward_scale: float = 1.0):
+    """One collector worker's env: the transform stack, the recurrent-state primer, and
+    reward scaling after the stack's ``RewardSum`` (logged returns keep their units; the
+    critic learns values of order one instead of order a hundred)."""
     env = make_env(num_envs, sim, transforms, seed=seed, device=device)
     env.append_transform(primer.clone())
+    if reward_scale != 1.0:
+        env.append_transform(RewardScaling(loc=0.0, scale=reward_scale))
     return env
 
 
@@ -107,7 +113,7 @@ class Stage1Trainer:
         seed = self.cfg["seed"] * 100_003 + segment * 101
         primer = self.agent.make_primer()
         make = functools.partial(make_training_env, self.sim, self.transforms, primer, algo.num_envs,
-                                 device=str(self.device))
+                                 device=str(self.device), reward_scale=algo.reward_scale)
         frames = self.segment_batches * algo.frames_per_batch
         if algo.workers == 1:
             return Collector(make(seed=seed), self.agent.actor, frames_per_batch=algo.frames_per_batch,

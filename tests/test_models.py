@@ -1,0 +1,65 @@
+import pytest
+import torch
+from tensordict import TensorDict
+from torchrl.modules import set_recurrent_mode
+
+from sda.models.config import ModelConfig
+from sda.models.policy import ObsShape, build_agent
+
+OBS = ObsShape(cameras=2, height=24, width=32, traj_length=20)
+
+
+def fake_batch(batch=(3,), obs=OBS):
+    return TensorDict({
+        "depth": torch.rand(*batch, obs.cameras, obs.height, obs.width),
+        "bbox": torch.rand(*batch, obs.cameras, 5),
+        "prev_action": torch.zeros(*batch, 2),
+        "human_traj": torch.rand(*batch, 2 * obs.traj_length) * 10,
+        "hgps": torch.rand(*batch, 2),
+        "is_init": torch.ones(*batch, 1, dtype=torch.bool),
+    }, batch_size=batch)
+
+
+@pytest.mark.parametrize("privileged", ["none", "hgps", "traj", "hgps_traj"])
+@pytest.mark.parametrize("encoder", ["mlp", "transformer"])
+def test_agent_shapes_for_every_privileged_input(privileged, encoder):
+    agent = build_agent(ModelConfig(privileged=privileged, traj_encoder=encoder, proximity=True), OBS)
+    td = agent.actor(fake_batch())
+    assert td["action"].shape == (3, 2) and td["action"].abs().max() <= 1
+    assert td["embed"].shape == (3, 256)
+    assert ("z" in td.keys()) == (privileged in ("traj", "hgps_traj"))
+    if "z" in td.keys():
+        assert td["z"].shape == (3, 128)
+    assert agent.critic(fake_batch())["state_value"].shape == (3, 1)
+    assert agent.proximity(agent.common(fake_batch()))["compass"].shape == (3, 2)
+
+
+@pytest.mark.parametrize("length", [1, 5, 20, 50])
+def test_trajectory_lengths(length):
+    obs = ObsShape(1, 24, 32, length)
+    agent = build_agent(ModelConfig(), obs)
+    assert agent.actor(fake_batch(obs=obs))["z"].shape == (3, 128)
+
+
+def test_recurrent_mode_runs_sequences_and_resets_at_episode_starts():
+    agent = build_agent(ModelConfig(core="gru", hidden_size=16, cnn_channels=4, perception_dim=8),
+                        ObsShape(1, 24, 32, 5))
+    seq = fake_batch((2, 6), ObsShape(1, 24, 32, 5))
+    seq["is_init"][:] = False
+    seq["is_init"][:, 0] = True
+    seq["is_init"][1, 3] = True  # the second sequence holds two episodes
+    seq.set("recurrent_state", torch.zeros(2, 6, 1, 16))
+    with set_recurrent_mode(True):
+        out = agent.common(seq.clone())
+    # The second episode of sequence 1 equals that episode run on its own.
+    alone = seq[1:, 3:].clone()
+    with set_recurrent_mode(True):
+        ref = agent.common(alone)
+    torch.testing.assert_close(out["embed"][1, 3:], ref["embed"][0])
+
+
+def test_bad_model_config():
+    with pytest.raises(ValueError, match="traj_encoder"):
+        build_agent(ModelConfig(traj_encoder="cnn"), OBS)
+    with pytest.raises(ValueError, match="traj_length"):
+        build_agent(ModelConfig(privileged="traj"), ObsShape(1, 24, 32, 0))
