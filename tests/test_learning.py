@@ -1,0 +1,45 @@
+"""A short stage-1 run on an easy setting must beat a random policy (the PPO stack learns)."""
+
+import numpy as np
+import torch
+
+from sda.eval.policy_eval import finished_episodes
+from sda.models.config import ModelConfig
+from sda.sim.config import make_config
+from sda.train.config import PPOConfig
+from sda.train.logs import RunLogger
+from sda.train.stage1 import Stage1Trainer, make_training_env
+from sda.transforms.stack import TransformsConfig
+
+# The humanoid stands 2.2-3.5 m away, in view; the policy gets hGPS (baseline + hGPS).
+EASY = dict(num_scenes=1, human_speed=0.01, pause_prob=1.0, pause_min_steps=500, pause_max_steps=500,
+            min_start_distance=2.2, max_start_distance=3.5, start_hidden=False, max_steps=64)
+
+
+def test_short_training_beats_a_random_policy(tmp_path):
+    torch.set_num_threads(2)
+    sim = make_config(**EASY)
+    transforms = TransformsConfig(traj_length=0)
+    model = ModelConfig(privileged="hgps", core="gru", hidden_size=64, cnn_channels=4, perception_dim=32)
+    algo = PPOConfig(num_envs=16, rollout_steps=32, epochs=4, minibatches=4, lr=1e-3)
+    cfg = {"seed": 0, "device": "cpu", "total_frames": 12_288, "checkpoint_every": 12_288, "resume": False}
+    logger = RunLogger(tmp_path, "learn", ["csv"], progress=False)
+    trainer = Stage1Trainer(cfg, sim, transforms, model, algo, tmp_path, logger)
+    trainer.train()
+
+    def evaluate(policy):
+        env = make_training_env(sim, transforms, trainer.agent.make_primer(), 16, seed=12345, device="cpu")
+        eps = finished_episodes(env, policy, steps=3 * 64)
+        in_band = np.array(eps["follow_steps"]) / np.array(eps["episode_steps"])
+        return np.array(eps["return"]), in_band
+
+    trained_return, trained_band = evaluate(trainer.agent.actor)
+    random_return, random_band = evaluate(None)
+    assert len(trained_return) == len(random_return) == 48
+    # The margin: the trained mean must clear the random policy's mean by four of its
+    # standard errors, and be positive where random drifts around zero.
+    sem = random_return.std() / np.sqrt(len(random_return))
+    print(f"return trained {trained_return.mean():.1f}, random {random_return.mean():.1f} (sem {sem:.1f}); "
+          f"time in band trained {trained_band.mean():.2f}, random {random_band.mean():.2f}")
+    assert trained_return.mean() > random_return.mean() + 4 * sem
+    assert trained_band.mean() > random_band.mean()
