@@ -15,7 +15,7 @@ class ModelConfig:
     traj_encoder: str = "mlp"
     latent_dim: int = 128  # size of z
     traj_hidden: int = 256
-    cnn_channels: int = 16  # first conv width; the second is twice that
+    cnn_channels: int = 8  # first conv width; the second is twice that
     perception_dim: int = 128
     core: str = "lstm"
     hidden_size: int = 256

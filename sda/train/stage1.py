@@ -68,7 +68,10 @@ class Stage1Trainer:
         torch.manual_seed(cfg["seed"])
         self.agent = build_agent(model, obs_shape(sim, transforms))
         self.agent.modules.to(self.device)
-        self.loss = ClipPPOLoss(self.agent.actor, self.agent.critic, clip_epsilon=algo.clip_epsilon,
+        # The loss gets the value *head*: ClipPPOLoss runs the actor first, which writes a
+        # fresh "embed" into the batch, so the trunk runs once per minibatch, not twice;
+        # the critic loss still trains it (tests/test_train.py checks both facts).
+        self.loss = ClipPPOLoss(self.agent.actor, self.agent.value_head, clip_epsilon=algo.clip_epsilon,
                                 entropy_coeff=algo.entropy_coef, critic_coeff=algo.critic_coef,
                                 loss_critic_type="l2", normalize_advantage=True)
         self.gae = GAE(gamma=algo.gamma, lmbda=algo.lmbda, value_network=self.agent.critic,
@@ -152,11 +155,12 @@ class Stage1Trainer:
         data = data.to(self.device)
         stats = self.episode_stats(data)
         sums: dict = {}
+        # Advantages once per batch (as DD-PPO does): each pass runs the whole network.
+        with torch.no_grad(), set_recurrent_mode(True):
+            data = self.gae(data)
+        self.buffer.empty()
+        self.buffer.extend(data)
         for _ in range(algo.epochs):
-            with torch.no_grad(), set_recurrent_mode(True):
-                data = self.gae(data)
-            self.buffer.empty()
-            self.buffer.extend(data)
             for batch in self.buffer:
                 self.update(batch, sums)
         n = algo.epochs * algo.minibatches

@@ -1,4 +1,0 @@
-- +exp=traj20
-- total_frames=4000000
-- checkpoint_every=102400
-- logger.progress=false
