@@ -140,6 +140,7 @@ class Stage1Trainer:
                             break
                         collected = time.perf_counter()
                         self.train_batch(data, bar, collected - started)
+                        collector.update_policy_weights_()
                         started = time.perf_counter()
                 finally:
                     collector.shutdown()
