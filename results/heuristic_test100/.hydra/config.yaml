@@ -25,6 +25,8 @@ env:
   yield_speed: 0.1
   success_follow_steps: 400
   min_start_distance: 3.0
+  max_start_distance: 0.0
+  start_hidden: true
   detect_min_pixels: 1
   scene_cache: 256
   reward:

@@ -116,12 +116,12 @@ hydra:
     - episodes=100
     - num_envs=10
   job:
-    name: train
+    name: evaluate
     chdir: null
     override_dirname: episodes=100,num_envs=10
     id: ???
     num: ???
-    config_name: config
+    config_name: evaluate
     env_set: {}
     env_copy: []
     config:

@@ -1,0 +1,4 @@
+- +exp=traj20
+- total_frames=10000000
+- checkpoint_every=204800
+- logger.progress=false
