@@ -84,6 +84,7 @@ class Stage1Trainer:
         self.checkpoints = Checkpoints(self.out_dir / "checkpoints")
         self.frames = 0
         self.segment = 0
+        self.last_return = math.nan  # shown on the progress bar until an episode ends
         batch = algo.frames_per_batch
         self.segment_batches = max(cfg["checkpoint_every"] // batch, 1)
         self.total_batches = max(math.ceil(cfg["total_frames"] / batch), 1)
@@ -173,7 +174,8 @@ class Stage1Trainer:
         stats["time/collect_share"] = collect_seconds / (collect_seconds + update_seconds)
         self.logger.log(stats, self.frames)
         bar.update(data.numel())
-        bar.set_postfix(fps=f"{stats['time/frames_per_s']:.0f}", ret=f"{stats.get('episode/return', math.nan):.1f}")
+        self.last_return = stats.get("episode/return", self.last_return)
+        bar.set_postfix(fps=f"{stats['time/frames_per_s']:.0f}", ret=f"{self.last_return:.1f}")
 
     def update(self, batch: TensorDict, sums: dict):
         algo = self.algo
