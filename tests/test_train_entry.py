@@ -78,3 +78,14 @@ def test_killed_run_resumes_on_the_same_curve(tmp_path):
 def test_resume_without_a_checkpoint_says_so(tmp_path):
     proc = run("train.py", *TINY, "resume=true", cwd=tmp_path)
     assert proc.returncode != 0 and "no checkpoint under" in proc.stderr
+
+
+def test_a_sweep_file_launches_one_run_per_row(tmp_path):
+    proc = subprocess.run([sys.executable, str(ROOT / "train.py"), "-m", "+sweep=traj_encoder", "seed=0", *TINY,
+                           "total_frames=64", "checkpoint_every=64", f"hydra.sweep.dir={tmp_path}"],
+                          capture_output=True, text=True, cwd=ROOT, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    assert "Launching 2 jobs" in proc.stdout + proc.stderr
+    for job in ("0", "1"):
+        assert (tmp_path / job / "checkpoints" / "ckpt_000000000064.pt").is_file()
+    assert "traj_encoder: transformer" in (tmp_path / "1" / ".hydra" / "config.yaml").read_text()
