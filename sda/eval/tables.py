@@ -1,10 +1,24 @@
-"""Markdown tables of episode metrics (mean and standard deviation over episodes)."""
+"""Result tables in the paper's layout, in Markdown or LaTeX.
+
+``metrics_table``: one row per run, ``mean ± std`` over the run's episodes.
+``comparison_table``: one row per method, ``mean ± std`` over *training seeds* (each seed
+contributes its mean over episodes), with Welch's t-test (scipy, unequal variances)
+between a reference row and every other row, as the paper's significance appendix does:
+a cell whose difference to the reference is significant at ``alpha`` is marked ``*``
+(``^{*}`` in LaTeX).
+"""
 
 from __future__ import annotations
 
 import numpy as np
+from scipy import stats
 
 TABLE_METRICS = ("S", "SPS", "F", "CR", "BYR", "TD", "FD", "ES")
+
+
+def _finite(values) -> np.ndarray:
+    v = np.asarray(values, dtype=np.float64)
+    return v[~np.isnan(v)]
 
 
 def metrics_table(runs: dict[str, list[dict]]) -> str:
@@ -14,8 +28,46 @@ def metrics_table(runs: dict[str, list[dict]]) -> str:
     for name, rows in runs.items():
         cells = []
         for k in TABLE_METRICS:
-            v = np.array([r[k] for r in rows], dtype=np.float64)
-            v = v[~np.isnan(v)]
+            v = _finite([r[k] for r in rows])
             cells.append(f"{v.mean():.2f} ± {v.std():.2f}" if len(v) else "n/a")
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def welch(a, b) -> tuple[float, float]:
+    """Welch's t statistic and two-sided p-value of mean(a) - mean(b)."""
+    result = stats.ttest_ind(_finite(a), _finite(b), equal_var=False)
+    return float(result.statistic), float(result.pvalue)
+
+
+def comparison_table(methods: dict[str, list[dict]], reference: str, metrics=TABLE_METRICS, alpha: float = 0.05,
+                     fmt: str = "markdown") -> str:
+    """``methods[name]`` is one summary dict per training seed (metric -> mean over episodes)."""
+    if reference not in methods:
+        raise ValueError(f"reference row {reference!r} is not among the methods {sorted(methods)}")
+    if fmt not in ("markdown", "latex"):
+        raise ValueError(f"table format {fmt!r} is unknown; expected 'markdown' or 'latex'")
+    ref = methods[reference]
+    rows = []
+    for name, seeds in methods.items():
+        cells = []
+        for k in metrics:
+            v = _finite([s[k] for s in seeds])
+            cell = f"{v.mean():.2f} ± {v.std(ddof=1) if len(v) > 1 else 0.0:.2f}" if len(v) else "n/a"
+            if name != reference and len(v) > 1:
+                _, p = welch(v, [s[k] for s in ref])
+                if p < alpha:
+                    cell += "*" if fmt == "markdown" else "^{*}"
+            cells.append(cell)
+        rows.append((name, cells))
+    if fmt == "markdown":
+        lines = ["| method | " + " | ".join(metrics) + " |", "|---|" + "---|" * len(metrics)]
+        lines += [f"| {name} | " + " | ".join(cells) + " |" for name, cells in rows]
+        lines.append(f"\n(mean ± std over training seeds; * Welch's t-test against {reference}, p < {alpha})")
+        return "\n".join(lines)
+    lines = [r"\begin{tabular}{l" + "c" * len(metrics) + "}", r"\hline",
+             "Method & " + " & ".join(f"${k}$" for k in metrics) + r" \\", r"\hline"]
+    for name, cells in rows:
+        lines.append(name + " & " + " & ".join("$" + c.replace("±", r"\pm") + "$" for c in cells) + r" \\")
+    lines += [r"\hline", r"\end{tabular}"]
     return "\n".join(lines)

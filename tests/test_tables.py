@@ -1,0 +1,48 @@
+import math
+
+import numpy as np
+import pytest
+
+from sda.eval.tables import comparison_table, metrics_table, welch
+
+
+def test_welch_matches_the_formula():
+    a, b = np.array([0.9, 0.8, 0.85, 0.95]), np.array([0.5, 0.7, 0.6])
+    t, p = welch(a, b)
+    se = math.sqrt(a.var(ddof=1) / 4 + b.var(ddof=1) / 3)
+    assert t == pytest.approx((a.mean() - b.mean()) / se)
+    # Welch-Satterthwaite degrees of freedom, then the two-sided p of that t.
+    va, vb = a.var(ddof=1) / 4, b.var(ddof=1) / 3
+    dof = (va + vb) ** 2 / (va**2 / 3 + vb**2 / 2)
+    from scipy import stats
+    assert p == pytest.approx(2 * stats.t.sf(abs(t), dof))
+
+
+def seeds(values, key="S"):
+    return [{key: v} for v in values]
+
+
+def test_comparison_table_marks_only_significant_rows():
+    methods = {"Baseline": seeds([0.50, 0.52, 0.48]), "SDA": seeds([0.80, 0.82, 0.79]),
+               "Noisy": seeds([0.40, 0.60, 0.51])}
+    md = comparison_table(methods, "Baseline", metrics=("S",))
+    lines = md.splitlines()
+    assert lines[2] == "| Baseline | 0.50 ± 0.02 |"
+    assert lines[3] == "| SDA | 0.80 ± 0.02* |"
+    assert lines[4] == "| Noisy | 0.50 ± 0.10 |"  # same mean, no mark
+    tex = comparison_table(methods, "Baseline", metrics=("S",), fmt="latex")
+    assert r"SDA & $0.80 \pm 0.02^{*}$ \\" in tex and tex.startswith(r"\begin{tabular}{lc}")
+
+
+def test_comparison_table_errors():
+    with pytest.raises(ValueError, match="reference row"):
+        comparison_table({"A": seeds([1, 2])}, "B", metrics=("S",))
+    with pytest.raises(ValueError, match="format"):
+        comparison_table({"A": seeds([1, 2])}, "A", metrics=("S",), fmt="html")
+
+
+def test_metrics_table_skips_nan():
+    rows = [{k: 1.0 for k in ("S", "SPS", "F", "CR", "BYR", "TD", "ES")} | {"FD": math.nan},
+            {k: 0.0 for k in ("S", "SPS", "F", "CR", "BYR", "TD", "ES")} | {"FD": 2.0}]
+    line = metrics_table({"x": rows}).splitlines()[2]
+    assert line.startswith("| x | 0.50 ± 0.50 |") and "| 2.00 ± 0.00 |" in line
