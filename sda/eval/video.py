@@ -1,0 +1,92 @@
+"""Top-down videos of episodes (no GL): scene, robot and its field of view, humanoids and
+the target's trajectory, the detector's state and the step's behaviour label.
+
+    frames = record_episode(sim, policy, episode_id=3, every=5)
+    write_video(sim.worlds[0].scene, frames, "episode3.gif", hfov_deg=sim.cfg.hfov_deg)
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import imageio.v2 as imageio
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.patches import Circle, Rectangle, Wedge  # noqa: E402
+
+from sda.sim.metrics import BEHAVIOURS  # noqa: E402
+from sda.sim.raycast import HIT_HUMANOID  # noqa: E402
+from sda.sim.world import HUMAN_RADIUS, ROBOT_RADIUS  # noqa: E402
+
+
+@dataclass
+class Frame:
+    step: int
+    robot_pose: np.ndarray
+    humans: np.ndarray
+    target_visible: bool
+    behaviour: int
+
+
+def record_episode(sim, policy, episode_id: int, every: int = 5) -> list[Frame]:
+    """Run one episode in env 0 of ``sim`` (other envs idle) and keep every ``every``-th step."""
+    obs = sim.reset(episode_ids=[episode_id] + [episode_id + 1 + e for e in range(sim.num_envs - 1)])
+    frames = []
+    step = 0
+    while True:
+        if step % every == 0:
+            frames.append(Frame(step, sim.robot_pose[0].copy(), sim.humans.pos[0].copy(),
+                                bool((obs["hit_id"][0] == HIT_HUMANOID).any()), int(obs["behaviour"][0])))
+        obs, _, terminated, truncated = sim.step(policy(sim, obs))
+        step += 1
+        if terminated[0] or truncated[0]:
+            frames.append(Frame(step, sim.robot_pose[0].copy(), sim.humans.pos[0].copy(),
+                                bool((obs["hit_id"][0] == HIT_HUMANOID).any()), int(obs["behaviour"][0])))
+            return frames
+        done = terminated | truncated
+        if done[1:].any():
+            sim.reset(done & (np.arange(sim.num_envs) > 0))
+
+
+def draw_frame(ax, scene, frame: Frame, trail: np.ndarray, hfov_deg: float, max_depth: float):
+    ax.clear()
+    for i, (x0, y0, x1, y1, _) in enumerate(scene.boxes):
+        ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, color="0.15" if i < scene.n_walls else "saddlebrown"))
+    x, y, yaw = frame.robot_pose
+    fov = Wedge((x, y), min(max_depth, 3.0), math.degrees(yaw) - hfov_deg / 2, math.degrees(yaw) + hfov_deg / 2,
+                color="gold" if frame.target_visible else "lightgray", alpha=0.5)
+    ax.add_patch(fov)
+    ax.add_patch(Circle((x, y), ROBOT_RADIUS, color="tab:blue"))
+    ax.plot([x, x + 0.5 * math.cos(yaw)], [y, y + 0.5 * math.sin(yaw)], color="white", lw=2)
+    if len(trail) > 1:
+        ax.plot(trail[:, 0], trail[:, 1], color="tab:red", lw=1, alpha=0.6)
+    for k, (hx, hy) in enumerate(frame.humans):
+        ax.add_patch(Circle((hx, hy), HUMAN_RADIUS, color="tab:red" if k == 0 else "tab:pink"))
+    ax.set_xlim(-0.5, scene.size[0] + 0.5)
+    ax.set_ylim(-0.5, scene.size[1] + 0.5)
+    ax.set_aspect("equal")
+    ax.set_xticks([])
+    ax.set_yticks([])
+    seen = "target in view" if frame.target_visible else "target not in view"
+    ax.set_title(f"step {frame.step}   {BEHAVIOURS[frame.behaviour]}   {seen}")
+
+
+def write_video(scene, frames: list[Frame], path, hfov_deg: float = 90.0, max_depth: float = 10.0,
+                fps: int = 10) -> Path:
+    """Write ``frames`` as a GIF (or any format imageio infers from ``path``)."""
+    path = Path(path)
+    fig, ax = plt.subplots(figsize=(6, 6 * scene.size[1] / scene.size[0] + 0.6), dpi=60)
+    trail = np.array([f.humans[0] for f in frames])
+    images = []
+    for i, frame in enumerate(frames):
+        draw_frame(ax, scene, frame, trail[: i + 1], hfov_deg, max_depth)
+        fig.canvas.draw()
+        images.append(np.asarray(fig.canvas.buffer_rgba())[..., :3].copy())
+    plt.close(fig)
+    imageio.mimsave(path, images, duration=1000 / fps, loop=0)
+    return path
