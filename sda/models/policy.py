@@ -90,7 +90,8 @@ class Agent:
     actor: ProbabilisticActor  # observations -> action (through the common trunk)
     critic: ValueOperator  # observations -> state value (through the common trunk)
     value_head: ValueOperator  # "embed" -> state value, for a loss that already ran the actor
-    common: TensorDictSequential
+    policy_head: ProbabilisticActor  # "embed" -> action distribution
+    common: TensorDictSequential  # [mu], inputs, core
     core: nn.Module
     proximity: TensorDictModule | None
     modules: nn.ModuleDict  # everything trainable, for optimisers and checkpoints
@@ -139,8 +140,8 @@ def build_agent(cfg: ModelConfig, obs: ObsShape) -> Agent:
     if cfg.proximity:
         modules["proximity"] = ProximityHeads(cfg.hidden_size)
         proximity = TensorDictModule(modules["proximity"], in_keys=["embed"], out_keys=["risk_logit", "compass"])
-    return Agent(joint.get_policy_operator(), joint.get_value_operator(), value_head, common, core, proximity,
-                 modules)
+    return Agent(joint.get_policy_operator(), joint.get_value_operator(), value_head, policy_head, common, core,
+                 proximity, modules)
 
 
 def proximity_loss(agent: Agent, batch, follow_min: float, follow_max: float) -> torch.Tensor:

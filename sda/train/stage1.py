@@ -1,43 +1,31 @@
 """Stage 1: recurrent PPO with the privileged inputs, shaped after TorchRL's
 ``sota-implementations/ppo``: a collector, GAE, ``ClipPPOLoss``, a replay buffer of whole
 sub-env sequences for the minibatches, the LSTM/GRU run in recurrent mode inside the loss.
-
-Training is cut into segments of ``checkpoint_every`` frames. Each segment starts its
-envs afresh from a seed derived from (seed, segment) and ends with an atomic checkpoint,
-so a killed run resumed with ``resume=true`` replays exactly the curve of an
-uninterrupted one (the price: episodes are truncated at segment ends, which GAE treats
-as truncation, not termination).
+Segments, checkpoints and resume come from ``segments.SegmentedTrainer``.
 """
 
 from __future__ import annotations
 
 import functools
-import logging
-import math
 import time
 from pathlib import Path
 
 import torch
 from tensordict import TensorDict
-from torchrl.collectors import Collector, MultiSyncCollector
-from torchrl.envs import RewardScaling
 from torchrl.data import LazyTensorStorage, SamplerWithoutReplacement, TensorDictReplayBuffer
+from torchrl.envs import RewardScaling
 from torchrl.modules import set_recurrent_mode
 from torchrl.objectives import ClipPPOLoss
 from torchrl.objectives.value import GAE
-from tqdm import tqdm
 
 from sda.models.config import ModelConfig
 from sda.models.policy import ObsShape, build_agent, proximity_loss
 from sda.sim.config import SimConfig
-from sda.train.checkpoint import Checkpoints, check_compatible, load_checkpoint
 from sda.train.config import PPOConfig
 from sda.train.logs import RunLogger
+from sda.train.segments import SegmentedTrainer
 from sda.transforms.stack import TransformsConfig, make_env
 
-log = logging.getLogger(__name__)
-
-EPISODE_METRICS = ("S", "SPS", "F", "CR", "ES", "first_encounter_step", "FD")
 LOSS_KEYS = ("loss_objective", "loss_critic", "loss_entropy", "kl_approx", "clip_fraction", "explained_variance")
 
 
@@ -57,17 +45,16 @@ def make_training_env(sim: SimConfig, transforms: TransformsConfig, primer, num_
     return env
 
 
-class Stage1Trainer:
+class Stage1Trainer(SegmentedTrainer):
     def __init__(self, cfg: dict, sim: SimConfig, transforms: TransformsConfig, model: ModelConfig,
                  algo: PPOConfig, out_dir: Path, logger: RunLogger):
-        self.cfg, self.sim, self.transforms, self.model_cfg = cfg, sim, transforms.validate(), model.validate()
-        self.algo = algo.validate()
-        self.out_dir = Path(out_dir)
-        self.device = torch.device(cfg["device"])
-        self.logger = logger
+        algo = algo.validate()
+        super().__init__(cfg, out_dir, logger, algo.frames_per_batch, algo.workers)
+        self.sim, self.transforms, self.model_cfg, self.algo = sim, transforms.validate(), model.validate(), algo
         torch.manual_seed(cfg["seed"])
         self.agent = build_agent(model, obs_shape(sim, transforms))
         self.agent.modules.to(self.device)
+        self.policy = self.agent.actor
         # The loss gets the value *head*: ClipPPOLoss runs the actor first, which writes a
         # fresh "embed" into the batch, so the trunk runs once per minibatch, not twice;
         # the critic loss still trains it (tests/test_train.py checks both facts).
@@ -81,80 +68,21 @@ class Stage1Trainer:
         self.buffer = TensorDictReplayBuffer(storage=LazyTensorStorage(sequences, device=self.device),
                                              sampler=SamplerWithoutReplacement(),
                                              batch_size=sequences // algo.minibatches)
-        self.checkpoints = Checkpoints(self.out_dir / "checkpoints")
-        self.frames = 0
-        self.segment = 0
-        self.last_return = math.nan  # shown on the progress bar until an episode ends
-        batch = algo.frames_per_batch
-        self.segment_batches = max(cfg["checkpoint_every"] // batch, 1)
-        self.total_batches = max(math.ceil(cfg["total_frames"] / batch), 1)
 
-    # ----------------------------------------------------------------- state
-    def state_dict(self) -> dict:
-        return {"model": self.agent.modules.state_dict(), "optimizer": self.optim.state_dict(),
-                "frames": self.frames, "segment": self.segment, "torch_rng": torch.get_rng_state(),
-                "config": self.cfg}
+    def trainable_state(self) -> dict:
+        return {"model": self.agent.modules.state_dict(), "optimizer": self.optim.state_dict()}
 
-    def resume(self) -> bool:
-        """Continue from the newest checkpoint of this run directory, if there is one."""
-        path = self.checkpoints.latest()
-        if path is None:
-            raise FileNotFoundError(f"resume=true but there is no checkpoint under {self.checkpoints.folder}; "
-                                    "start without resume=true, or point hydra.run.dir at the run to resume")
-        state = load_checkpoint(path)
-        check_compatible(state["config"], self.cfg, path)
+    def load_trainable_state(self, state: dict):
         self.agent.modules.load_state_dict(state["model"])
         self.optim.load_state_dict(state["optimizer"])
-        torch.set_rng_state(state["torch_rng"])
-        self.frames, self.segment = int(state["frames"]), int(state["segment"])
-        self.logger.truncate(self.frames)
-        log.info("resumed from %s at %d frames", path, self.frames)
-        return True
 
-    # ----------------------------------------------------------------- loop
-    def make_collector(self, segment: int):
-        algo = self.algo
-        seed = self.cfg["seed"] * 100_003 + segment * 101
-        primer = self.agent.make_primer()
-        make = functools.partial(make_training_env, self.sim, self.transforms, primer, algo.num_envs,
-                                 device=str(self.device), reward_scale=algo.reward_scale)
-        frames = self.segment_batches * algo.frames_per_batch
-        if algo.workers == 1:
-            return Collector(make(seed=seed), self.agent.actor, frames_per_batch=algo.frames_per_batch,
-                             total_frames=frames, device=self.device)
-        return MultiSyncCollector([functools.partial(make, seed=seed + w) for w in range(algo.workers)],
-                                  self.agent.actor, frames_per_batch=algo.frames_per_batch, total_frames=frames,
-                                  device=self.device, cat_results=0)
-
-    def train(self):
-        total_frames = self.total_batches * self.algo.frames_per_batch
-        bar = tqdm(total=total_frames, initial=self.frames, unit="frames", disable=not self.logger.progress,
-                   dynamic_ncols=True)
-        try:
-            while self.frames < total_frames:
-                batches = min(self.segment_batches, self.total_batches - self.frames // self.algo.frames_per_batch)
-                collector = self.make_collector(self.segment)
-                try:
-                    started = time.perf_counter()
-                    for i, data in enumerate(collector):
-                        if i >= batches:
-                            break
-                        collected = time.perf_counter()
-                        self.train_batch(data, bar, collected - started)
-                        collector.update_policy_weights_()
-                        started = time.perf_counter()
-                finally:
-                    collector.shutdown()
-                self.segment += 1
-                path = self.checkpoints.save(self.state_dict(), self.frames)
-                log.info("checkpoint %s", path)
-        finally:
-            bar.close()
+    def make_env_factory(self):
+        return functools.partial(make_training_env, self.sim, self.transforms, self.agent.make_primer(),
+                                 self.algo.num_envs, device=str(self.device), reward_scale=self.algo.reward_scale)
 
     def train_batch(self, data: TensorDict, bar, collect_seconds: float):
         start = time.perf_counter()
         algo = self.algo
-        data = data.to(self.device)
         stats = self.episode_stats(data)
         sums: dict = {}
         # Advantages once per batch (as DD-PPO does): each pass runs the whole network.
@@ -166,16 +94,9 @@ class Stage1Trainer:
             for batch in self.buffer:
                 self.update(batch, sums)
         n = algo.epochs * algo.minibatches
-        self.frames += data.numel()
         stats.update({f"train/{k}": v / n for k, v in sums.items()})
         stats["train/lr"] = self.optim.param_groups[0]["lr"]
-        update_seconds = time.perf_counter() - start
-        stats["time/frames_per_s"] = data.numel() / (collect_seconds + update_seconds)
-        stats["time/collect_share"] = collect_seconds / (collect_seconds + update_seconds)
-        self.logger.log(stats, self.frames)
-        bar.update(data.numel())
-        self.last_return = stats.get("episode/return", self.last_return)
-        bar.set_postfix(fps=f"{stats['time/frames_per_s']:.0f}", ret=f"{self.last_return:.1f}")
+        self.log_batch(stats, data.numel(), bar, collect_seconds + time.perf_counter() - start, collect_seconds)
 
     def update(self, batch: TensorDict, sums: dict):
         algo = self.algo
@@ -201,20 +122,6 @@ class Stage1Trainer:
         for key in LOSS_KEYS:
             if key in out.keys():
                 sums[key] = sums.get(key, 0.0) + out[key].detach().mean().item()
-
-    @staticmethod
-    def episode_stats(data: TensorDict) -> dict:
-        done = data["next", "done"].squeeze(-1)
-        if not done.any():
-            return {}
-        stats = {"episode/return": data["next", "episode_reward"][done].mean().item(),
-                 "episode/count": float(done.sum())}
-        for key in EPISODE_METRICS:
-            values = data["next", "episode_metrics", key][done]
-            values = values[~torch.isnan(values)]
-            if len(values):
-                stats[f"episode/{key}"] = values.mean().item()
-        return stats
 
 
 def run_stage1(cfg: dict, sim: SimConfig, transforms: TransformsConfig, model: ModelConfig, algo: PPOConfig,

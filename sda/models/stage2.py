@@ -1,0 +1,95 @@
+"""The stage-2 agent: the frozen stage-1 policy with the adapter in place of mu.
+
+    z_hat_t = psi(x_{t-N:t-1}, a_{t-N:t-1});   a_t = pi(x_t, a_{t-1}, z_hat_t)
+
+The action history comes from the env (``action_history``, TorchRL ``CatFrames`` of the
+previous action). The perception-feature history is model-side state, kept in the
+tensordict the TorchRL way (``"feature_history"`` read from the root, the next one written
+under ``"next"``, created and reset per sub-env by a primer): zeros before the episode's
+first step. ``LatentHold`` optionally refreshes z only every k steps.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+from tensordict import TensorDictBase
+from tensordict.nn import (ProbabilisticTensorDictSequential, TensorDictModule, TensorDictModuleBase,
+                           TensorDictSequential)
+from torch import nn
+from torchrl.data import Composite, Unbounded
+from torchrl.envs.transforms import TensorDictPrimer
+
+from sda.models.adapter import Adapter
+from sda.models.policy import Agent
+from sda.transforms.latent import LatentHold
+
+HISTORY_KEY = "feature_history"
+
+
+class FeatureHistory(TensorDictModuleBase):
+    """Appends this step's perception features to the history for the next step."""
+
+    def __init__(self, length: int, dim: int):
+        super().__init__()
+        self.length, self.dim = length, dim
+        self.in_keys = ["perception", HISTORY_KEY]
+        self.out_keys = [("next", HISTORY_KEY)]
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        features = tensordict.get("perception")
+        history = tensordict.get(HISTORY_KEY, None)
+        if history is None:
+            history = features.new_zeros(features.shape[:-1] + (self.length, self.dim))
+        tensordict.set(("next", HISTORY_KEY), torch.cat([history[..., 1:, :], features.unsqueeze(-2)], dim=-2))
+        return tensordict
+
+    def make_tensordict_primer(self) -> TensorDictPrimer:
+        return TensorDictPrimer(Composite({HISTORY_KEY: Unbounded((self.length, self.dim))}), expand_specs=True)
+
+
+class AdapterInput(nn.Module):
+    """Runs psi on the (N, F) feature history and the flattened (2N) action history."""
+
+    def __init__(self, adapter: Adapter):
+        super().__init__()
+        self.adapter = adapter
+
+    def forward(self, features, actions):
+        return self.adapter(features, actions.unflatten(-1, (self.adapter.history, self.adapter.action_dim)))
+
+
+@dataclass
+class Stage2Agent:
+    policy: ProbabilisticTensorDictSequential  # acts with z_hat (or the true z, or zeros, to compare)
+    adapter: Adapter
+    true_latent: TensorDictModule  # frozen mu: "human_traj" -> "z_true"
+    primers: list
+
+
+def build_stage2_agent(stage1: Agent, adapter: Adapter, act_with: str = "z_hat", hold_every: int = 1) -> Stage2Agent:
+    """Wire the adapter into a (frozen) stage-1 agent."""
+    if act_with not in ("z_hat", "z", "zero"):
+        raise ValueError(f"act_with={act_with!r} is unknown; expected 'z_hat', 'z' or 'zero'")
+    if "mu" not in stage1.modules:
+        raise ValueError("stage 2 needs a stage-1 agent with a trajectory latent (model.privileged=traj)")
+    for p in stage1.modules.parameters():
+        p.requires_grad_(False)
+    mu, inputs, core = list(stage1.common.module)
+    true_latent = TensorDictModule(stage1.modules["mu"], in_keys=["human_traj"], out_keys=["z_true"])
+    history = FeatureHistory(adapter.history, adapter.feature_dim)
+    psi = TensorDictModule(AdapterInput(adapter), in_keys=[HISTORY_KEY, "action_history"], out_keys=["z_hat"])
+    hold = LatentHold(adapter.out.out_features, hold_every, in_key="z_hat", out_key="z")
+    if act_with == "z_hat":
+        latent = [psi, hold]
+    elif act_with == "z":
+        latent = [psi, mu]
+    else:
+        latent = [psi, TensorDictModule(torch.zeros_like, in_keys=["z_hat"], out_keys=["z"])]
+    trunk = TensorDictSequential(*latent, inputs, history, core)
+    policy = ProbabilisticTensorDictSequential(trunk, stage1.policy_head)
+    primers = [core.make_tensordict_primer(), history.make_tensordict_primer()]
+    if act_with == "z_hat":
+        primers.append(hold.make_tensordict_primer())
+    return Stage2Agent(policy, adapter, true_latent, primers)
