@@ -13,7 +13,7 @@ from omegaconf import OmegaConf
 
 from sda.models.config import ModelConfig
 from sda.sim.config import RewardConfig, SimConfig, make_config
-from sda.train.config import LoggerConfig, PPOConfig
+from sda.train.config import LoggerConfig, PPOConfig, Stage2Config
 from sda.transforms.stack import TransformsConfig
 
 AGENTS = ("heuristic", "random")
@@ -22,7 +22,8 @@ AGENTS = ("heuristic", "random")
 @dataclass
 class TrainConfig:
     exp_name: str = "default"
-    stage: int = 1
+    stage: int = 1  # 1: PPO with privileged inputs; 2: the adapter, on a frozen stage-1 policy
+    stage1_checkpoint: str = ""  # stage 2: a stage-1 checkpoint file or run directory
     total_frames: int = 20_000
     checkpoint_every: int = 10_000  # frames; rounded down to whole batches
     resume: bool = False
@@ -32,6 +33,7 @@ class TrainConfig:
     transforms: TransformsConfig = field(default_factory=TransformsConfig)
     model: ModelConfig = field(default_factory=ModelConfig)
     algo: PPOConfig = field(default_factory=PPOConfig)
+    stage2: Stage2Config = field(default_factory=Stage2Config)
     logger: LoggerConfig = field(default_factory=LoggerConfig)
 
 

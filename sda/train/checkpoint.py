@@ -57,15 +57,16 @@ def load_checkpoint(path) -> dict:
 # reward and PPO settings may change (fine-tuning with noise is one of the paper's tests).
 STRUCTURAL = {
     "model": None,
-    "transforms": ("traj_length", "traj_frame", "action_history"),
+    "transforms": ("traj_length", "traj_frame"),
     "env": ("cameras", "depth_width", "depth_height", "hfov_deg", "max_depth"),
 }
+STAGE2_STRUCTURAL = {**STRUCTURAL, "stage2": ("history", "width", "depth")}
 
 
-def config_differences(saved: dict, current: dict) -> list[str]:
+def config_differences(saved: dict, current: dict, structural: dict = STRUCTURAL) -> list[str]:
     """'section.key: checkpoint X, config Y' for every structural setting that differs."""
     diffs = []
-    for section, keys in STRUCTURAL.items():
+    for section, keys in structural.items():
         old, new = saved.get(section, {}), current.get(section, {})
         for key in keys or sorted(set(old) | set(new)):
             if old.get(key) != new.get(key):
@@ -73,7 +74,7 @@ def config_differences(saved: dict, current: dict) -> list[str]:
     return diffs
 
 
-def check_compatible(saved: dict, current: dict, path) -> None:
-    diffs = config_differences(saved, current)
+def check_compatible(saved: dict, current: dict, path, structural: dict = STRUCTURAL) -> None:
+    diffs = config_differences(saved, current, structural)
     if diffs:
         raise ValueError(f"checkpoint {path} was trained with a different model: " + "; ".join(diffs))

@@ -21,7 +21,7 @@ from tensordict import TensorDict
 from torchrl.collectors import Collector, MultiSyncCollector
 from tqdm import tqdm
 
-from sda.train.checkpoint import Checkpoints, check_compatible, load_checkpoint
+from sda.train.checkpoint import STRUCTURAL, Checkpoints, check_compatible, load_checkpoint
 from sda.train.logs import RunLogger
 
 log = logging.getLogger(__name__)
@@ -45,6 +45,7 @@ class SegmentedTrainer:
 
     # -------------------------------------------------------------- to fill in
     policy = None  # the collector's policy module
+    structural = STRUCTURAL  # config keys a checkpoint must share with the run resuming it
 
     def make_env_factory(self):
         """A picklable callable ``f(seed=...) -> env`` for one collector worker."""
@@ -74,7 +75,7 @@ class SegmentedTrainer:
             raise FileNotFoundError(f"resume=true but there is no checkpoint under {self.checkpoints.folder}; "
                                     "start without resume=true, or point hydra.run.dir at the run to resume")
         state = load_checkpoint(path)
-        check_compatible(state["config"], self.cfg, path)
+        check_compatible(state["config"], self.cfg, path, self.structural)
         self.load_trainable_state(state)
         torch.set_rng_state(state["torch_rng"])
         self.frames, self.segment = int(state["frames"]), int(state["segment"])

@@ -1,0 +1,154 @@
+"""Stage 2: supervised training of the adapter psi to regress the frozen mu's latent.
+
+Data are collected by deploying the frozen stage-1 policy with the adapter's own z_hat
+(so psi learns on the states it causes, DAgger style; ``act_with=z`` deploys with the
+true z instead). Every step gives one sample (feature history, action history, z = mu(e)),
+stored in a TorchRL replay buffer on disk (``LazyMemmapStorage``, so it can outgrow
+memory) and drawn in minibatches for an MSE loss. Only psi trains; every stage-1 weight is
+frozen. At each checkpoint the latent is also scored on val-split episodes (MSE, cosine).
+
+Resume restores psi, its optimiser and the RNG; the replay buffer restarts empty, so a
+resumed stage-2 curve is close to, not identical with, an uninterrupted one.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import time
+from pathlib import Path
+
+import torch
+from tensordict import TensorDict
+from torch import nn
+from torchrl.data import LazyMemmapStorage, TensorDictReplayBuffer
+
+from sda.models.adapter import Adapter
+from sda.models.config import ModelConfig
+from sda.models.policy import build_agent
+from sda.models.stage2 import AdapterInput, build_stage2_agent
+from sda.sim.config import SimConfig
+from sda.train.checkpoint import STAGE2_STRUCTURAL, STRUCTURAL, Checkpoints, check_compatible, load_checkpoint
+from sda.train.config import Stage2Config
+from sda.train.logs import RunLogger
+from sda.train.segments import SegmentedTrainer
+from sda.train.stage1 import obs_shape
+from sda.transforms.stack import TransformsConfig, make_env
+
+
+def resolve_stage1_checkpoint(path: str) -> Path:
+    """A checkpoint file, or the newest checkpoint of a stage-1 run directory."""
+    if not path:
+        raise ValueError("stage=2 needs stage1_checkpoint=PATH (a checkpoint file or a stage-1 run directory)")
+    p = Path(path)
+    if p.is_dir():
+        latest = Checkpoints(p / "checkpoints").latest()
+        if latest is None:
+            raise FileNotFoundError(f"stage1_checkpoint={path}: no checkpoint under {p / 'checkpoints'}")
+        return latest
+    return p
+
+
+def make_stage2_env(sim: SimConfig, transforms: TransformsConfig, primers, num_envs: int, seed: int, device: str):
+    env = make_env(num_envs, sim, transforms, seed=seed, device=device)
+    for primer in primers:
+        env.append_transform(primer.clone())
+    return env
+
+
+def latent_scores(z_hat: torch.Tensor, z: torch.Tensor) -> dict:
+    return {"mse": nn.functional.mse_loss(z_hat, z).item(),
+            "cosine": nn.functional.cosine_similarity(z_hat, z, dim=-1).mean().item()}
+
+
+class Stage2Trainer(SegmentedTrainer):
+    structural = STAGE2_STRUCTURAL
+
+    def __init__(self, cfg: dict, sim: SimConfig, transforms: TransformsConfig, model: ModelConfig,
+                 stage2: Stage2Config, out_dir: Path, logger: RunLogger):
+        stage2 = stage2.validate()
+        super().__init__(cfg, out_dir, logger, stage2.frames_per_batch, workers=1)
+        self.sim, self.model_cfg, self.stage2 = sim, model.validate(), stage2
+        self.transforms = dataclasses.replace(transforms, action_history=stage2.history).validate()
+        torch.manual_seed(cfg["seed"])
+        path = resolve_stage1_checkpoint(cfg["stage1_checkpoint"])
+        state = load_checkpoint(path)
+        check_compatible(state["config"], cfg, path, STRUCTURAL)
+        self.stage1 = build_agent(model, obs_shape(sim, self.transforms))
+        self.stage1.modules.load_state_dict(state["model"])
+        self.stage1.modules.to(self.device)
+        self.adapter = Adapter(stage2.history, model.perception_dim, 2, model.latent_dim, stage2.width,
+                               stage2.depth).to(self.device)
+        self.agent = build_stage2_agent(self.stage1, self.adapter, stage2.act_with, stage2.hold_every)
+        self.policy = self.agent.policy
+        self.psi = AdapterInput(self.adapter)
+        self.optim = torch.optim.Adam(self.adapter.parameters(), lr=stage2.lr)
+        self.buffer = TensorDictReplayBuffer(
+            storage=LazyMemmapStorage(stage2.buffer_size, scratch_dir=self.out_dir / "replay", device="cpu"),
+            batch_size=stage2.batch_size)
+
+    def trainable_state(self) -> dict:
+        return {"model": self.stage1.modules.state_dict(), "adapter": self.adapter.state_dict(),
+                "optimizer": self.optim.state_dict()}
+
+    def load_trainable_state(self, state: dict):
+        if "adapter" not in state:
+            raise ValueError("resume=true found a checkpoint without an adapter: is this a stage-1 run directory?")
+        self.adapter.load_state_dict(state["adapter"])
+        self.optim.load_state_dict(state["optimizer"])
+
+    def make_env_factory(self, split: str | None = None):
+        sim = self.sim if split is None else dataclasses.replace(self.sim, split=split, num_scenes=0)
+        return functools.partial(make_stage2_env, sim, self.transforms, self.agent.primers, self.stage2.num_envs,
+                                 device=str(self.device))
+
+    def samples(self, data: TensorDict) -> TensorDict:
+        """One (feature history, action history, true z) sample per collected step."""
+        with torch.no_grad():
+            z = self.agent.true_latent(data.select("human_traj"))["z_true"]
+        return TensorDict({"features": data["feature_history"], "actions": data["action_history"], "z": z},
+                          batch_size=data.shape).reshape(-1)
+
+    def train_batch(self, data: TensorDict, bar, collect_seconds: float):
+        start = time.perf_counter()
+        stats = self.episode_stats(data)
+        self.buffer.extend(self.samples(data).cpu())
+        sums = {"mse": 0.0, "cosine": 0.0}
+        for _ in range(self.stage2.updates_per_batch):
+            batch = self.buffer.sample().to(self.device)
+            z_hat = self.psi(batch["features"], batch["actions"])
+            loss = nn.functional.mse_loss(z_hat, batch["z"])
+            if not torch.isfinite(loss):
+                raise FloatingPointError(f"adapter loss became {loss.item()} at {self.frames} frames; stopping. "
+                                         f"The last good checkpoint is {self.checkpoints.latest() or 'none'}")
+            self.optim.zero_grad()
+            loss.backward()
+            self.optim.step()
+            for k, v in latent_scores(z_hat.detach(), batch["z"]).items():
+                sums[k] += v
+        stats.update({f"train/{k}": v / self.stage2.updates_per_batch for k, v in sums.items()})
+        stats["train/buffer"] = float(len(self.buffer))
+        self.log_batch(stats, data.numel(), bar, collect_seconds + time.perf_counter() - start, collect_seconds)
+
+    @torch.no_grad()
+    def heldout_scores(self) -> dict:
+        """MSE and cosine of z_hat against z on val-split episodes, deploying psi."""
+        env = self.make_env_factory(split="val")(seed=999_983)
+        try:
+            data = env.rollout(self.stage2.heldout_steps, self.policy, break_when_any_done=False)
+        finally:
+            env.close()
+        z = self.agent.true_latent(data.select("human_traj"))["z_true"]
+        return latent_scores(data["z_hat"], z)
+
+    def on_segment_end(self):
+        self.logger.log({f"heldout/{k}": v for k, v in self.heldout_scores().items()}, self.frames)
+
+
+def run_stage2(cfg: dict, sim: SimConfig, transforms: TransformsConfig, model: ModelConfig, stage2: Stage2Config,
+               out_dir: Path, logger: RunLogger) -> Stage2Trainer:
+    trainer = Stage2Trainer(cfg, sim, transforms, model, stage2, out_dir, logger)
+    if cfg["resume"]:
+        trainer.resume()
+    trainer.train()
+    return trainer
