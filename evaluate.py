@@ -1,52 +1,46 @@
-"""Evaluation entry point: run an agent on fixed episodes and print the paper's metrics.
+"""Evaluation entry point: any agent on the same fixed episodes, with the paper's metrics.
 
-    python evaluate.py                                  # heuristic expert, 8 test episodes
-    python evaluate.py agent=random episodes=100 num_envs=10 env.n_humans=2
+    python evaluate.py                                       # heuristic expert, 8 test episodes
+    python evaluate.py agent=random episodes=100 num_envs=10 seeds=[0,1,2]
+    python evaluate.py agent=stage1 checkpoints=[outputs/A,outputs/B] episodes=100
+    python evaluate.py agent=stage1_zero_z checkpoints=[outputs/A]   # the no-adaptation control
+    python evaluate.py agent=stage2 checkpoints=[outputs/S2] hold_every=100
+
+Writes ``episodes.csv`` (one row per episode and run) and ``summary.json`` (per-run means,
+their mean and standard deviation over runs) to Hydra's run directory.
 """
 
 from __future__ import annotations
 
 import csv
+import json
 import logging
 from pathlib import Path
 
 import hydra
-import numpy as np
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
-from sda.agents.heuristic import HeuristicExpert
-from sda.config import AGENTS, register_configs, sim_config
-from sda.eval.rollout import run_episodes
+from sda.config import register_configs, sim_config
+from sda.eval.runner import evaluate
 from sda.eval.tables import metrics_table
-from sda.sim.simulator import SocialNavSim
 
 log = logging.getLogger(__name__)
 register_configs()
 
 
-def make_policy(name: str, sim: SocialNavSim, seed: int):
-    if name == "heuristic":
-        expert = HeuristicExpert(sim)
-        return lambda s, obs: expert.act()
-    if name == "random":
-        rng = np.random.default_rng(seed)
-        return lambda s, obs: rng.uniform(-1, 1, (s.num_envs, 2))
-    raise ValueError(f"agent={name!r} is unknown; expected one of {AGENTS}")
-
-
 @hydra.main(version_base=None, config_path="conf", config_name="evaluate")
 def main(cfg: DictConfig) -> None:
-    sim = SocialNavSim(sim_config(cfg.env), num_envs=cfg.num_envs, seed=cfg.seed)
-    policy = make_policy(cfg.agent, sim, cfg.seed)
-    rows = run_episodes(sim, policy, range(cfg.episodes))
+    rows, summary = evaluate(cfg.agent, sim_config(cfg.env), cfg.episodes, cfg.num_envs, list(cfg.checkpoints),
+                             list(cfg.seeds), cfg.hold_every, cfg.progress)
     out = Path(HydraConfig.get().runtime.output_dir)
     with open(out / "episodes.csv", "w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=list(rows[0]))
         writer.writeheader()
         writer.writerows(rows)
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
     print(metrics_table({f"{cfg.agent} ({cfg.env.split}, {cfg.episodes} episodes)": rows}))
-    log.info("per-episode metrics written to %s", out / "episodes.csv")
+    log.info("per-episode metrics in %s, summary in %s", out / "episodes.csv", out / "summary.json")
 
 
 if __name__ == "__main__":

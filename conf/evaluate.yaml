@@ -6,6 +6,5 @@ defaults:
 agent: heuristic
 episodes: 8
 num_envs: 4
-seed: 0
 env:
   split: test

@@ -16,8 +16,6 @@ from sda.sim.config import RewardConfig, SimConfig, make_config
 from sda.train.config import LoggerConfig, PPOConfig, Stage2Config
 from sda.transforms.stack import TransformsConfig
 
-AGENTS = ("heuristic", "random")
-
 
 @dataclass
 class TrainConfig:
@@ -40,10 +38,13 @@ class TrainConfig:
 @dataclass
 class EvalConfig:
     env: SimConfig = field(default_factory=lambda: SimConfig(split="test"))
-    agent: str = "heuristic"
+    agent: str = "heuristic"  # heuristic | random | stage1 | stage1_zero_z | stage2
+    checkpoints: list[str] = field(default_factory=list)  # trained agents: one run dir or file per seed
+    seeds: list[int] = field(default_factory=lambda: [0])  # scripted agents: one run per seed
     episodes: int = 8  # evaluated episodes: ids 0 .. episodes-1 of env.split
     num_envs: int = 4
-    seed: int = 0
+    hold_every: int = 0  # stage2: refresh z_hat every k steps; 0: as trained
+    progress: bool = True
 
 
 def register_configs():

@@ -2,8 +2,11 @@
 
 Batch size is ``[num_envs]``; ``_reset`` honours the ``"_reset"`` mask so collectors
 restart only the sub-envs that finished. At a sub-env's last step the entries under
-``"episode_metrics"`` hold its metrics (NaN on every other step), and ``"behaviour"``
-carries the ground-truth Find/Seek/Follow/Lost label of each step.
+``"episode_metrics"`` hold its metrics (NaN on every other step; ``episode_id`` is -1
+there), and ``"behaviour"`` carries the ground-truth Find/Seek/Follow/Lost label of each
+step. ``queue_episodes(ids)`` makes the following resets replay those episodes in order
+(for evaluation on fixed episodes); sub-envs reset after the queue ran dry play
+``IDLE_EPISODE``, whose results an evaluator drops.
 """
 
 from __future__ import annotations
@@ -17,7 +20,7 @@ from torchrl.envs import EnvBase
 from sda.envs.gym_env import WORLD_LIMIT
 from sda.sim.config import make_config
 from sda.sim.metrics import BEHAVIOURS, METRIC_NAMES
-from sda.sim.simulator import SocialNavSim
+from sda.sim.simulator import IDLE_EPISODE, SocialNavSim
 
 OBS_KEYS = ("depth", "hit_id", "hgps", "human_pos", "robot_pose", "behaviour")
 
@@ -30,7 +33,12 @@ class SocialNavTorchEnv(EnvBase):
         self.sim_options = dict(sim_options)
         self.cfg = make_config(**sim_options)
         self.sim = SocialNavSim(self.cfg, num_envs=num_envs, seed=seed)
+        self._queue: list | None = None
         self._make_specs()
+
+    def queue_episodes(self, episode_ids):
+        """Replay these episode ids, in order, at the following resets."""
+        self._queue = [int(i) for i in episode_ids]
 
     def _make_specs(self):
         cfg, n = self.cfg, self.batch_size
@@ -38,6 +46,7 @@ class SocialNavTorchEnv(EnvBase):
         pi = float(np.pi)
         lim = WORLD_LIMIT
         metrics = Composite({k: Unbounded(n, dtype=torch.float32) for k in METRIC_NAMES}, shape=n)
+        metrics["episode_id"] = Unbounded(n, dtype=torch.int64)
         self.observation_spec = Composite(
             depth=Bounded(0.0, cfg.max_depth, img, dtype=torch.float32),
             hit_id=Bounded(0, 255, img, dtype=torch.uint8),
@@ -66,6 +75,9 @@ class SocialNavTorchEnv(EnvBase):
         for e in metrics_for:
             metrics[e] = torch.tensor([self.sim.episode_metrics[e][k] for k in METRIC_NAMES])
         out["episode_metrics"] = TensorDict({k: metrics[:, i] for i, k in enumerate(METRIC_NAMES)}, batch_size=n)
+        ids = torch.full(n, -1, dtype=torch.int64)
+        ids[list(metrics_for)] = torch.as_tensor([int(self.sim.episode_id[e]) for e in metrics_for], dtype=torch.int64)
+        out["episode_metrics", "episode_id"] = ids
         term = torch.from_numpy(terminated.copy()).reshape(n + (1,))
         trunc = torch.from_numpy(truncated.copy()).reshape(n + (1,))
         out.update(terminated=term, truncated=trunc, done=term | trunc)
@@ -75,7 +87,11 @@ class SocialNavTorchEnv(EnvBase):
         mask = None
         if tensordict is not None and "_reset" in tensordict.keys():
             mask = tensordict.get("_reset").reshape(self.batch_size).cpu().numpy()
-        obs = self.sim.reset(mask)
+        ids = None
+        if self._queue is not None:
+            count = self.batch_size[0] if mask is None else int(np.count_nonzero(mask))
+            ids = [self._queue.pop(0) if self._queue else IDLE_EPISODE for _ in range(count)]
+        obs = self.sim.reset(mask, episode_ids=ids)
         none = np.zeros(self.batch_size[0], dtype=bool)
         return self._to_td(obs, none, none, [])
 

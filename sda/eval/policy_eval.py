@@ -1,4 +1,4 @@
-"""Evaluate a TorchRL policy (or uniform random actions) on a batched env's episodes."""
+"""Evaluate TorchRL policies on a batched env: random rollouts, or fixed episodes."""
 
 from __future__ import annotations
 
@@ -6,6 +6,7 @@ import torch
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from sda.sim.metrics import METRIC_NAMES
+from sda.sim.simulator import IDLE_EPISODE
 
 
 @torch.no_grad()
@@ -20,3 +21,35 @@ def finished_episodes(env, policy=None, steps: int = 1000, deterministic: bool =
     for key in METRIC_NAMES:
         out[key] = data["next", "episode_metrics", key][done].tolist()
     return out
+
+
+def base_env(env):
+    """The ``SocialNavTorchEnv`` under any transforms."""
+    while hasattr(env, "base_env"):
+        env = env.base_env
+    return env
+
+
+@torch.no_grad()
+def evaluate_policy(env, policy, episode_ids, deterministic: bool = True, progress=None) -> list[dict]:
+    """Metrics of every episode in ``episode_ids`` (unique), in that order, each played by
+    ``policy`` in whichever sub-env took it from the queue."""
+    wanted = [int(i) for i in episode_ids]
+    if len(set(wanted)) != len(wanted):
+        raise ValueError("episode_ids must be unique")
+    base_env(env).queue_episodes(wanted)
+    results: dict[int, dict] = {}
+    mode = ExplorationType.DETERMINISTIC if deterministic else ExplorationType.RANDOM
+    with set_exploration_type(mode):
+        td = env.reset()
+        while len(results) < len(wanted):
+            step, td = env.step_and_maybe_reset(policy(td))
+            done = step["next", "done"].squeeze(-1)
+            for e in torch.nonzero(done).flatten().tolist():
+                metrics = step["next", "episode_metrics"][e]
+                eid = int(metrics["episode_id"])
+                if eid != IDLE_EPISODE and eid not in results:
+                    results[eid] = {k: float(metrics[k]) for k in METRIC_NAMES} | {"episode_id": float(eid)}
+                    if progress is not None:
+                        progress(results[eid])
+    return [results[i] for i in wanted]

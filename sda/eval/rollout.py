@@ -11,9 +11,7 @@ from typing import Callable
 import numpy as np
 
 from sda.sim.metrics import METRIC_NAMES
-from sda.sim.simulator import SocialNavSim
-
-IDLE_EPISODE = 2**31  # run by envs with nothing left to do; its results are dropped
+from sda.sim.simulator import IDLE_EPISODE, SocialNavSim
 
 Policy = Callable[[SocialNavSim, dict], np.ndarray]
 

@@ -26,6 +26,7 @@ from sda.sim.scene import load_scene, split_size
 from sda.sim.world import DT, SUBSTEPS, HUMAN_HALF, HUMAN_RADIUS, HUMAN_ZC, ROBOT_RADIUS, ModelCache
 
 COLLISION_DISTANCE = ROBOT_RADIUS + HUMAN_RADIUS
+IDLE_EPISODE = 2**31  # played by envs with nothing left to evaluate; evaluators drop its results
 START_CANDIDATES = 64
 
 
