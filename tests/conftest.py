@@ -2,6 +2,7 @@ import numpy as np
 import pytest
 
 from sda.sim.scene import Scene
+from tests.stage_runs import stage1_run  # noqa: F401  (a fixture)
 
 
 def box_scene(boxes, size=(10.0, 6.0)) -> Scene:

@@ -13,7 +13,7 @@ from sda.eval.runner import evaluate
 from sda.sim.config import make_config
 from sda.sim.metrics import METRIC_NAMES
 from sda.sim.simulator import SocialNavSim
-from tests.test_stage2 import stage1_run, stage2  # noqa: F401  (fixture and helper)
+from tests.stage_runs import stage2
 
 
 def test_torchrl_evaluation_of_a_scripted_policy_equals_the_simulators_bookkeeping():
@@ -41,7 +41,7 @@ def test_scripted_agents_over_seeds():
         evaluate("stage2", make_config(), 1, 1)
 
 
-def test_trained_agents_and_the_zero_latent_control(tmp_path, stage1_run):  # noqa: F811
+def test_trained_agents_and_the_zero_latent_control(tmp_path, stage1_run):
     sim = make_config(split="test", max_steps=40)
     s1 = load_trained_agent("stage1", stage1_run, sim)
     zero = load_trained_agent("stage1_zero_z", stage1_run, sim)

@@ -39,6 +39,8 @@ def test_same_seed_same_episodes():
     a, b = make_sim(3, seed=7), make_sim(3, seed=7)
     oa, ob = a.reset(), b.reset()
     np.testing.assert_array_equal(a.episode_id, b.episode_id)
+    for k in oa:
+        np.testing.assert_array_equal(oa[k], ob[k])
     ra = rollout(a, 60, np.random.default_rng(0))
     rb = rollout(b, 60, np.random.default_rng(0))
     for x, y in zip(ra, rb):
@@ -216,7 +218,7 @@ def test_run_episodes_matches_the_episodes_own_bookkeeping():
 
 def test_mujoco_depth_engine_renders_the_same_episode():
     a, b = make_sim(2, depth_engine="columns"), make_sim(2, depth_engine="mujoco")
-    oa, ob = a.reset(), b.reset()
+    a.reset(), b.reset()
     rng = np.random.default_rng(0)
     for _ in range(10):
         act = rng.uniform(-1, 1, (2, 2))

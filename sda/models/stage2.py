@@ -62,7 +62,7 @@ class AdapterInput(nn.Module):
 
 @dataclass
 class Stage2Agent:
-    policy: ProbabilisticTensorDictSequential  # acts with z_hat (or the true z, or zeros, to compare)
+    policy: ProbabilisticTensorDictSequential  # acts with z_hat (or with the true z, to compare)
     adapter: Adapter
     true_latent: TensorDictModule  # frozen mu: "human_traj" -> "z_true"
     primers: list
@@ -70,8 +70,8 @@ class Stage2Agent:
 
 def build_stage2_agent(stage1: Agent, adapter: Adapter, act_with: str = "z_hat", hold_every: int = 1) -> Stage2Agent:
     """Wire the adapter into a (frozen) stage-1 agent."""
-    if act_with not in ("z_hat", "z", "zero"):
-        raise ValueError(f"act_with={act_with!r} is unknown; expected 'z_hat', 'z' or 'zero'")
+    if act_with not in ("z_hat", "z"):
+        raise ValueError(f"act_with={act_with!r} is unknown; expected 'z_hat' or 'z'")
     if "mu" not in stage1.modules:
         raise ValueError("stage 2 needs a stage-1 agent with a trajectory latent (model.privileged=traj)")
     for p in stage1.modules.parameters():
@@ -81,12 +81,7 @@ def build_stage2_agent(stage1: Agent, adapter: Adapter, act_with: str = "z_hat",
     history = FeatureHistory(adapter.history, adapter.feature_dim)
     psi = TensorDictModule(AdapterInput(adapter), in_keys=[HISTORY_KEY, "action_history"], out_keys=["z_hat"])
     hold = LatentHold(adapter.out.out_features, hold_every, in_key="z_hat", out_key="z")
-    if act_with == "z_hat":
-        latent = [psi, hold]
-    elif act_with == "z":
-        latent = [psi, mu]
-    else:
-        latent = [psi, TensorDictModule(torch.zeros_like, in_keys=["z_hat"], out_keys=["z"])]
+    latent = [psi, hold] if act_with == "z_hat" else [psi, mu]
     trunk = TensorDictSequential(*latent, inputs, history, core)
     policy = ProbabilisticTensorDictSequential(trunk, stage1.policy_head)
     primers = [core.make_tensordict_primer(), history.make_tensordict_primer()]
