@@ -5,9 +5,11 @@
     python evaluate.py agent=stage1 checkpoints=[outputs/A,outputs/B] episodes=100
     python evaluate.py agent=stage1_zero_z checkpoints=[outputs/A]   # the no-adaptation control
     python evaluate.py agent=stage2 checkpoints=[outputs/S2] hold_every=100
+    python evaluate.py agent=heuristic episodes=10 videos=[3,7]      # also top-down GIFs
 
-Writes ``episodes.csv`` (one row per episode and run) and ``summary.json`` (per-run means,
-their mean and standard deviation over runs) to Hydra's run directory.
+Writes ``episodes.csv`` (one row per episode and run), ``summary.json`` (per-run means,
+their mean and standard deviation over runs) and any requested GIFs to Hydra's run
+directory.
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
 from sda.config import register_configs, sim_config
-from sda.eval.runner import evaluate
+from sda.eval.runner import evaluate, record_videos
 from sda.eval.tables import metrics_table
 
 log = logging.getLogger(__name__)
@@ -39,6 +41,11 @@ def main(cfg: DictConfig) -> None:
         writer.writeheader()
         writer.writerows(rows)
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    if cfg.videos:
+        first_run = (list(cfg.checkpoints) or list(cfg.seeds))[0]
+        for path in record_videos(cfg.agent, sim_config(cfg.env), first_run, list(cfg.videos), out,
+                                  hold_every=cfg.hold_every):
+            log.info("video %s", path)
     print(metrics_table({f"{cfg.agent} ({cfg.env.split}, {cfg.episodes} episodes)": rows}))
     log.info("per-episode metrics in %s, summary in %s", out / "episodes.csv", out / "summary.json")
 

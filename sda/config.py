@@ -44,6 +44,7 @@ class EvalConfig:
     episodes: int = 8  # evaluated episodes: ids 0 .. episodes-1 of env.split
     num_envs: int = 4
     hold_every: int = 0  # stage2: refresh z_hat every k steps; 0: as trained
+    videos: list[int] = field(default_factory=list)  # episode ids to draw as top-down GIFs (first run)
     progress: bool = True
 
 

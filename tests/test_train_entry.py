@@ -25,8 +25,10 @@ def curve(run_dir, name):
 
 
 def test_evaluate_prints_the_metrics_table_and_writes_episodes(tmp_path):
-    proc = run("evaluate.py", "episodes=3", "num_envs=3", "env.max_steps=200", cwd=tmp_path)
+    proc = run("evaluate.py", "episodes=3", "num_envs=3", "env.max_steps=200", "videos=[2]", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
+    assert (tmp_path / "heuristic_episode2.gif").stat().st_size > 1000
+    assert '"per_run"' in (tmp_path / "summary.json").read_text()
     assert "| heuristic (test, 3 episodes) |" in proc.stdout
     rows = list(csv.DictReader(open(tmp_path / "episodes.csv")))
     assert [float(r["episode_id"]) for r in rows] == [0.0, 1.0, 2.0]

@@ -10,9 +10,26 @@ from sda.eval.video import record_episode, write_video
 def test_top_down_video_of_an_expert_episode(tmp_path):
     sim = SocialNavSim(make_config(split="test", max_steps=60), num_envs=1)
     expert = HeuristicExpert(sim)
-    frames = record_episode(sim, lambda s, o: expert.act(), episode_id=0, every=10)
+    scene, frames = record_episode(sim, lambda s, o: expert.act(), episode_id=0, every=10)
     assert [f.step for f in frames][:2] == [0, 10] and frames[-1].step == 60
-    path = write_video(sim.worlds[0].scene, frames, tmp_path / "ep.gif")
+    path = write_video(scene, frames, tmp_path / "ep.gif")
     video = np.stack(imageio.mimread(path))
     assert video.shape[0] == len(frames) and video.shape[-1] in (3, 4)
     assert video.std(axis=0).max() > 0  # frames differ: things move
+
+
+def test_video_of_a_torchrl_policy_episode(tmp_path):
+    import torch
+    from tensordict.nn import TensorDictModule
+
+    from sda.envs import make_torchrl_env
+    from sda.eval.video import record_policy_episode
+    env = make_torchrl_env(2, split="test", max_steps=30)
+    policy = TensorDictModule(lambda p: torch.full((p.shape[0], 2), 0.5), in_keys=["robot_pose"], out_keys=["action"])
+    scene, frames = record_policy_episode(env, policy, episode_id=4, every=10)
+    assert [f.step for f in frames] == [0, 10, 20, 30]
+    reference = SocialNavSim(make_config(split="test", max_steps=30), num_envs=1)
+    reference.reset(episode_ids=[4])
+    assert scene.seed == reference.worlds[0].scene.seed
+    np.testing.assert_allclose(frames[0].robot_pose, reference.robot_pose[0], atol=1e-6)
+    assert write_video(scene, frames, tmp_path / "policy.gif").is_file()

@@ -12,12 +12,15 @@ import numpy as np
 from tqdm import tqdm
 
 from sda.agents.heuristic import HeuristicExpert
+from pathlib import Path
+
 from sda.eval.agents import TRAINED_AGENTS, load_trained_agent
 from sda.eval.policy_eval import evaluate_policy
 from sda.eval.rollout import run_episodes, summarize
 from sda.sim.config import SimConfig
 from sda.sim.metrics import METRIC_NAMES
 from sda.sim.simulator import SocialNavSim
+from sda.eval.video import record_episode, record_policy_episode, write_video
 
 SCRIPTED_AGENTS = ("heuristic", "random")
 AGENTS = SCRIPTED_AGENTS + TRAINED_AGENTS
@@ -65,3 +68,21 @@ def evaluate(agent: str, sim: SimConfig, episodes: int, num_envs: int, checkpoin
                "std": {k: float(np.std([p[k] for p in per_run.values()], ddof=1)) if len(runs) > 1 else 0.0
                        for k in METRIC_NAMES}}
     return rows, summary
+
+
+def record_videos(agent: str, sim: SimConfig, run, episode_ids, out_dir: Path, num_envs: int = 1,
+                  hold_every: int = 0) -> list[Path]:
+    """Top-down GIFs of the given episodes as played by one run of ``agent``."""
+    paths = []
+    for eid in episode_ids:
+        if agent in TRAINED_AGENTS:
+            loaded = load_trained_agent(agent, run, sim, hold_every or None)
+            env = loaded.make_env(sim, num_envs)
+            scene, frames = record_policy_episode(env, loaded.policy, int(eid))
+            env.close()
+        else:
+            s = SocialNavSim(sim, num_envs=num_envs, seed=int(run))
+            scene, frames = record_episode(s, scripted_policy(agent, s, int(run)), int(eid))
+        paths.append(write_video(scene, frames, Path(out_dir) / f"{agent}_episode{int(eid)}.gif",
+                                 hfov_deg=sim.hfov_deg, max_depth=sim.max_depth))
+    return paths
