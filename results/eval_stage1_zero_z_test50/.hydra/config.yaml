@@ -1,0 +1,48 @@
+env:
+  split: test
+  num_scenes: 0
+  n_humans: 1
+  speed_mode: constant
+  human_speed: 1.0
+  pause_prob: 0.5
+  pause_min_steps: 25
+  pause_max_steps: 75
+  random_speed_change_prob: 0.02
+  max_lin_vel: 1.5
+  max_ang_vel: 2.0
+  max_steps: 1500
+  cameras:
+  - arm
+  depth_width: 32
+  depth_height: 24
+  hfov_deg: 90.0
+  max_depth: 10.0
+  depth_engine: columns
+  follow_min: 1.0
+  follow_max: 2.0
+  facing_cos: 0.5
+  backup_yield_distance: 1.5
+  yield_speed: 0.1
+  success_follow_steps: 400
+  min_start_distance: 3.0
+  max_start_distance: 0.0
+  start_hidden: true
+  detect_min_pixels: 1
+  scene_cache: 256
+  reward:
+    follow: 1.0
+    approach: 1.0
+    facing: 0.1
+    facing_distance: 3.0
+    collision: 10.0
+    needless_backup: 0.1
+agent: stage1_zero_z
+checkpoints:
+- results/traj20_long
+seeds:
+- 0
+episodes: 50
+num_envs: 25
+hold_every: 0
+videos: []
+progress: false

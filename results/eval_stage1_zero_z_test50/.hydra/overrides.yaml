@@ -1,0 +1,5 @@
+- agent=stage1_zero_z
+- checkpoints=[results/traj20_long]
+- episodes=50
+- num_envs=25
+- progress=false

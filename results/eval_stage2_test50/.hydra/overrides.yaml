@@ -1,0 +1,5 @@
+- agent=stage2
+- checkpoints=[results/traj20_stage2]
+- episodes=50
+- num_envs=25
+- progress=false

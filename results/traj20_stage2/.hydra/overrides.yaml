@@ -1,0 +1,7 @@
+- +exp=traj20
+- stage=2
+- stage1_checkpoint=results/traj20_long
+- total_frames=307200
+- checkpoint_every=102400
+- logger=csv
+- logger.progress=false
