@@ -22,8 +22,9 @@ from sda.config import register_configs, sim_config, to_dataclass
 from sda.models.config import ModelConfig
 from sda.train.config import PPOConfig, Stage2Config
 from sda.train.logs import RunLogger
-from sda.train.stage1 import run_stage1
-from sda.train.stage2 import run_stage2
+from sda.train.segments import run_training
+from sda.train.stage1 import Stage1Trainer
+from sda.train.stage2 import Stage2Trainer
 from sda.transforms.stack import TransformsConfig
 
 register_configs()
@@ -41,9 +42,11 @@ def main(cfg: DictConfig) -> None:
     model = to_dataclass(cfg.model, ModelConfig)
     try:
         if cfg.stage == 1:
-            run_stage1(plain, sim, transforms, model, to_dataclass(cfg.algo, PPOConfig), out_dir, logger)
+            trainer = Stage1Trainer(plain, sim, transforms, model, to_dataclass(cfg.algo, PPOConfig), out_dir, logger)
         else:
-            run_stage2(plain, sim, transforms, model, to_dataclass(cfg.stage2, Stage2Config), out_dir, logger)
+            trainer = Stage2Trainer(plain, sim, transforms, model, to_dataclass(cfg.stage2, Stage2Config), out_dir,
+                                    logger)
+        run_training(trainer, cfg.resume)
     finally:
         logger.close()
 

@@ -22,7 +22,7 @@ from sda.models.config import ModelConfig
 from sda.models.policy import build_agent
 from sda.models.stage2 import build_stage2_agent
 from sda.sim.config import SimConfig
-from sda.train.checkpoint import Checkpoints, config_differences, load_checkpoint
+from sda.train.checkpoint import config_differences, load_checkpoint, resolve_checkpoint
 from sda.train.config import Stage2Config
 from sda.train.stage1 import obs_shape
 from sda.train.stage2 import make_stage2_env
@@ -43,21 +43,10 @@ class TrainedAgent:
         return make_stage2_env(sim, self.transforms, self.primers, num_envs, seed, device)
 
 
-def checkpoint_file(path) -> Path:
-    """A checkpoint file, or the newest checkpoint of a run directory."""
-    p = Path(path)
-    if p.is_dir():
-        latest = Checkpoints(p / "checkpoints").latest()
-        if latest is None:
-            raise FileNotFoundError(f"checkpoint={path}: no checkpoint under {p / 'checkpoints'}")
-        return latest
-    return p
-
-
 def load_trained_agent(kind: str, path, sim: SimConfig, hold_every: int | None = None) -> TrainedAgent:
     if kind not in TRAINED_AGENTS:
         raise ValueError(f"agent={kind!r} is not a trained agent; expected one of {TRAINED_AGENTS}")
-    file = checkpoint_file(path)
+    file = resolve_checkpoint(path, "checkpoints")
     state = load_checkpoint(file)
     saved = state["config"]
     diffs = config_differences(saved, {"env": sim.to_dict()}, ENV_KEYS)

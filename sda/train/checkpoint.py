@@ -39,6 +39,20 @@ class Checkpoints:
         return found[-1] if found else None
 
 
+def resolve_checkpoint(path, option: str = "checkpoint") -> Path:
+    """A checkpoint file, or the newest checkpoint of a run directory (``option`` names the
+    config key in errors)."""
+    if not str(path):
+        raise ValueError(f"{option} is empty: give a checkpoint file or a run directory")
+    p = Path(path)
+    if p.is_dir():
+        latest = Checkpoints(p / "checkpoints").latest()
+        if latest is None:
+            raise FileNotFoundError(f"{option}={path}: no checkpoint under {p / 'checkpoints'}")
+        return latest
+    return p
+
+
 def load_checkpoint(path) -> dict:
     """Load a checkpoint safely; a clear error for a missing or foreign file."""
     path = Path(path)

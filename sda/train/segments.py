@@ -143,3 +143,11 @@ class SegmentedTrainer:
             if len(values):
                 stats[f"episode/{key}"] = values.mean().item()
         return stats
+
+
+def run_training(trainer: SegmentedTrainer, resume: bool) -> SegmentedTrainer:
+    """Train, continuing from the run directory's newest checkpoint when ``resume``."""
+    if resume:
+        trainer.resume()
+    trainer.train()
+    return trainer

@@ -122,13 +122,3 @@ class Stage1Trainer(SegmentedTrainer):
         for key in LOSS_KEYS:
             if key in out.keys():
                 sums[key] = sums.get(key, 0.0) + out[key].detach().mean().item()
-
-
-def run_stage1(cfg: dict, sim: SimConfig, transforms: TransformsConfig, model: ModelConfig, algo: PPOConfig,
-               out_dir: Path, logger: RunLogger) -> Stage1Trainer:
-    trainer = Stage1Trainer(cfg, sim, transforms, model, algo, out_dir, logger)
-    if cfg["resume"]:
-        trainer.resume()
-    trainer.train()
-    return trainer
-

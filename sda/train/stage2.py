@@ -28,25 +28,12 @@ from sda.models.config import ModelConfig
 from sda.models.policy import build_agent
 from sda.models.stage2 import AdapterInput, build_stage2_agent
 from sda.sim.config import SimConfig
-from sda.train.checkpoint import STAGE2_STRUCTURAL, STRUCTURAL, Checkpoints, check_compatible, load_checkpoint
+from sda.train.checkpoint import STAGE2_STRUCTURAL, STRUCTURAL, check_compatible, load_checkpoint, resolve_checkpoint
 from sda.train.config import Stage2Config
 from sda.train.logs import RunLogger
 from sda.train.segments import SegmentedTrainer
 from sda.train.stage1 import obs_shape
 from sda.transforms.stack import TransformsConfig, make_env
-
-
-def resolve_stage1_checkpoint(path: str) -> Path:
-    """A checkpoint file, or the newest checkpoint of a stage-1 run directory."""
-    if not path:
-        raise ValueError("stage=2 needs stage1_checkpoint=PATH (a checkpoint file or a stage-1 run directory)")
-    p = Path(path)
-    if p.is_dir():
-        latest = Checkpoints(p / "checkpoints").latest()
-        if latest is None:
-            raise FileNotFoundError(f"stage1_checkpoint={path}: no checkpoint under {p / 'checkpoints'}")
-        return latest
-    return p
 
 
 def make_stage2_env(sim: SimConfig, transforms: TransformsConfig, primers, num_envs: int, seed: int, device: str):
@@ -71,7 +58,9 @@ class Stage2Trainer(SegmentedTrainer):
         self.sim, self.model_cfg, self.stage2 = sim, model.validate(), stage2
         self.transforms = dataclasses.replace(transforms, action_history=stage2.history).validate()
         torch.manual_seed(cfg["seed"])
-        path = resolve_stage1_checkpoint(cfg["stage1_checkpoint"])
+        if not cfg["stage1_checkpoint"]:
+            raise ValueError("stage=2 needs stage1_checkpoint=PATH (a checkpoint file or a stage-1 run directory)")
+        path = resolve_checkpoint(cfg["stage1_checkpoint"], "stage1_checkpoint")
         state = load_checkpoint(path)
         check_compatible(state["config"], cfg, path, STRUCTURAL)
         self.stage1 = build_agent(model, obs_shape(sim, self.transforms))
@@ -143,12 +132,3 @@ class Stage2Trainer(SegmentedTrainer):
 
     def on_segment_end(self):
         self.logger.log({f"heldout/{k}": v for k, v in self.heldout_scores().items()}, self.frames)
-
-
-def run_stage2(cfg: dict, sim: SimConfig, transforms: TransformsConfig, model: ModelConfig, stage2: Stage2Config,
-               out_dir: Path, logger: RunLogger) -> Stage2Trainer:
-    trainer = Stage2Trainer(cfg, sim, transforms, model, stage2, out_dir, logger)
-    if cfg["resume"]:
-        trainer.resume()
-    trainer.train()
-    return trainer
