@@ -93,7 +93,6 @@ def scene_load_cost(sim: SocialNavSim) -> float:
     start = time.perf_counter()
     for _ in range(1000):
         world = sim.models.get(world.scene, sim.cfg.n_humans)
-        sim._nav(world)
         mujoco.mj_resetData(world.model, sim.datas[0])
     return (time.perf_counter() - start) / 1000
 

@@ -10,8 +10,6 @@ fixed test episodes and training is reproducible bit for bit.
 from __future__ import annotations
 
 import zlib
-from collections import OrderedDict
-
 import mujoco
 import numpy as np
 
@@ -42,7 +40,6 @@ class SocialNavSim:
         self.cameras = [CAMERA_PRESETS[name] for name in cfg.cameras]
         self.cols, self.rows = pixel_slopes(cfg.depth_width, cfg.depth_height, cfg.hfov_deg)
         self.models = ModelCache(cfg.scene_cache)
-        self.navs: OrderedDict = OrderedDict()
         self.n_scenes = cfg.num_scenes or split_size(cfg.split)
         self._split_code = zlib.crc32(cfg.split.encode())
         self.seed(seed)
@@ -97,23 +94,14 @@ class SocialNavSim:
 
     def nav_grid(self, e: int) -> NavGrid:
         """Occupancy grid and planner of env ``e``'s current scene (privileged: the map)."""
-        return self._nav(self.worlds[e])
-
-    def _nav(self, world) -> NavGrid:
-        key = world.scene.seed
-        nav = self.navs.get(key)
-        if nav is None:
-            nav = self.navs[key] = NavGrid.from_scene(world.scene)
-            if len(self.navs) > self.cfg.scene_cache:
-                self.navs.popitem(last=False)
-        return nav
+        return self.worlds[e].nav
 
     def _reset_env(self, e: int, episode_id: int):
         cfg = self.cfg
         rng = np.random.default_rng([self._split_code, episode_id])
         index = int(rng.integers(self.n_scenes))
         world = self.models.get(load_scene(cfg.split, index), cfg.n_humans)
-        nav = self._nav(world)
+        nav = world.nav
         if self.worlds[e] is not world:
             self.worlds[e], self.datas[e] = world, mujoco.MjData(world.model)
         data = self.datas[e]
@@ -248,7 +236,7 @@ class SocialNavSim:
 
     def _finish(self, e: int, collided: bool) -> dict:
         cfg, T = self.cfg, int(self.steps[e])
-        nav = self._nav(self.worlds[e])
+        nav = self.worlds[e].nav
         field = nav.distance_field(self.robot_start[e])
         cells = np.clip((self.hist_human[e, :T] / nav.res).astype(np.int64), 0, np.array(nav.nav.shape) - 1)
         geo = field[cells[:, 0], cells[:, 1]]

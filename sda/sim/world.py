@@ -3,7 +3,8 @@
 The robot is a cylinder on two slide joints and a hinge, driven by setting its joint
 velocities each step; MuJoCo's frictionless contacts then stop it at walls and let it
 slide along them. Humanoids are mocap capsules that collide with nothing (their motion is
-scripted), but rays see them. Compiled models are cached per (scene, humanoid count).
+scripted), but rays see them. Compiled models, with the scene's occupancy grid, are
+cached per (scene, humanoid count).
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from collections import OrderedDict
 import mujoco
 import numpy as np
 
+from sda.sim.navgrid import NavGrid
 from sda.sim.raycast import HIT_FLOOR, HIT_HUMANOID, HIT_NONE, HIT_STATIC
 from sda.sim.scene import Scene
 
@@ -56,10 +58,11 @@ def scene_xml(scene: Scene, n_humans: int) -> str:
 
 
 class WorldModel:
-    """A compiled scene with the lookup tables the simulator needs."""
+    """A compiled scene, its occupancy grid and the lookup tables the simulator needs."""
 
     def __init__(self, scene: Scene, n_humans: int):
         self.scene = scene
+        self.nav = NavGrid.from_scene(scene)
         self.model = mujoco.MjModel.from_xml_string(scene_xml(scene, n_humans))
         self.robot_body = self.model.body("robot").id
         self.mocap_ids = np.array([self.model.body(f"human{k}").mocapid[0] for k in range(n_humans)])
@@ -73,7 +76,7 @@ class WorldModel:
 
 
 class ModelCache:
-    """Least-recently-used cache of compiled scenes (compiling costs a few ms)."""
+    """Least-recently-used cache of compiled scenes (compiling and rasterising cost a few ms)."""
 
     def __init__(self, capacity: int):
         self.capacity = capacity
