@@ -24,8 +24,8 @@ from sda.config import register_configs, sim_config, to_dataclass
 from sda.models.config import ModelConfig
 from sda.train.config import PPOConfig
 from sda.train.logs import RunLogger
-from sda.train.stage1 import Stage1Trainer, make_training_env
-from sda.transforms.stack import TransformsConfig
+from sda.train.stage1 import Stage1Trainer
+from sda.transforms.stack import TransformsConfig, make_env
 
 CONF = Path(__file__).resolve().parents[1] / "conf"
 
@@ -62,7 +62,7 @@ def main():
     update = sum(t[1] for t in timings)
     frames = batch * len(timings)
 
-    env = make_training_env(sim, transforms, trainer.agent.make_primer(), algo.num_envs, seed=1, device="cpu")
+    env = make_env(algo.num_envs, sim, transforms, seed=1, primers=[trainer.agent.make_primer()])
     env.rollout(8, break_when_any_done=False)
     start = time.perf_counter()
     with torch.no_grad():

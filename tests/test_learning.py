@@ -8,8 +8,8 @@ from sda.models.config import ModelConfig
 from sda.sim.config import make_config
 from sda.train.config import PPOConfig
 from sda.train.logs import RunLogger
-from sda.train.stage1 import Stage1Trainer, make_training_env
-from sda.transforms.stack import TransformsConfig
+from sda.train.stage1 import Stage1Trainer
+from sda.transforms.stack import TransformsConfig, make_env
 
 # The humanoid stands 2.2-3.5 m away, in view; the policy gets hGPS (baseline + hGPS).
 EASY = dict(num_scenes=1, human_speed=0.01, pause_prob=1.0, pause_min_steps=500, pause_max_steps=500,
@@ -28,7 +28,7 @@ def test_short_training_beats_a_random_policy(tmp_path):
     trainer.train()
 
     def evaluate(policy):
-        env = make_training_env(sim, transforms, trainer.agent.make_primer(), 16, seed=12345, device="cpu")
+        env = make_env(16, sim, transforms, seed=12345, primers=[trainer.agent.make_primer()])
         eps = finished_episodes(env, policy, steps=3 * 64)
         in_band = np.array(eps["follow_steps"]) / np.array(eps["episode_steps"])
         return np.array(eps["return"]), in_band

@@ -25,8 +25,7 @@ from sda.sim.config import SimConfig
 from sda.train.checkpoint import config_differences, load_checkpoint, resolve_checkpoint
 from sda.train.config import Stage2Config
 from sda.train.stage1 import obs_shape
-from sda.train.stage2 import make_stage2_env
-from sda.transforms.stack import TransformsConfig
+from sda.transforms.stack import TransformsConfig, make_env
 
 TRAINED_AGENTS = ("stage1", "stage1_zero_z", "stage2")
 ENV_KEYS = {"env": ("cameras", "depth_width", "depth_height", "hfov_deg", "max_depth")}
@@ -40,7 +39,7 @@ class TrainedAgent:
     checkpoint: Path
 
     def make_env(self, sim: SimConfig, num_envs: int, seed: int = 0, device: str = "cpu"):
-        return make_stage2_env(sim, self.transforms, self.primers, num_envs, seed, device)
+        return make_env(num_envs, sim, self.transforms, seed, device, primers=self.primers)
 
 
 def load_trained_agent(kind: str, path, sim: SimConfig, hold_every: int | None = None) -> TrainedAgent:

@@ -8,19 +8,19 @@ run, then the mean and standard deviation of those over runs (training seeds).
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 from tqdm import tqdm
 
 from sda.agents.heuristic import HeuristicExpert
-from pathlib import Path
-
 from sda.eval.agents import TRAINED_AGENTS, load_trained_agent
 from sda.eval.policy_eval import evaluate_policy
 from sda.eval.rollout import run_episodes, summarize
+from sda.eval.video import record_episode, record_policy_episode, write_video
 from sda.sim.config import SimConfig
 from sda.sim.metrics import METRIC_NAMES
 from sda.sim.simulator import SocialNavSim
-from sda.eval.video import record_episode, record_policy_episode, write_video
 
 SCRIPTED_AGENTS = ("heuristic", "random")
 AGENTS = SCRIPTED_AGENTS + TRAINED_AGENTS
@@ -73,10 +73,10 @@ def evaluate(agent: str, sim: SimConfig, episodes: int, num_envs: int, checkpoin
 def record_videos(agent: str, sim: SimConfig, run, episode_ids, out_dir: Path, num_envs: int = 1,
                   hold_every: int = 0) -> list[Path]:
     """Top-down GIFs of the given episodes as played by one run of ``agent``."""
+    loaded = load_trained_agent(agent, run, sim, hold_every or None) if agent in TRAINED_AGENTS else None
     paths = []
     for eid in episode_ids:
-        if agent in TRAINED_AGENTS:
-            loaded = load_trained_agent(agent, run, sim, hold_every or None)
+        if loaded is not None:
             env = loaded.make_env(sim, num_envs)
             scene, frames = record_policy_episode(env, loaded.policy, int(eid))
             env.close()

@@ -13,7 +13,6 @@ from pathlib import Path
 import torch
 from tensordict import TensorDict
 from torchrl.data import LazyTensorStorage, SamplerWithoutReplacement, TensorDictReplayBuffer
-from torchrl.envs import RewardScaling
 from torchrl.modules import set_recurrent_mode
 from torchrl.objectives import ClipPPOLoss
 from torchrl.objectives.value import GAE
@@ -31,18 +30,6 @@ LOSS_KEYS = ("loss_objective", "loss_critic", "loss_entropy", "kl_approx", "clip
 
 def obs_shape(sim: SimConfig, transforms: TransformsConfig) -> ObsShape:
     return ObsShape(len(sim.cameras), sim.depth_height, sim.depth_width, transforms.traj_length)
-
-
-def make_training_env(sim: SimConfig, transforms: TransformsConfig, primer, num_envs: int, seed: int, device: str,
-                      reward_scale: float = 1.0):
-    """One collector worker's env: the transform stack, the recurrent-state primer, and
-    reward scaling after the stack's ``RewardSum`` (logged returns keep their units; the
-    critic learns values of order one instead of order a hundred)."""
-    env = make_env(num_envs, sim, transforms, seed=seed, device=device)
-    env.append_transform(primer.clone())
-    if reward_scale != 1.0:
-        env.append_transform(RewardScaling(loc=0.0, scale=reward_scale))
-    return env
 
 
 class Stage1Trainer(SegmentedTrainer):
@@ -77,8 +64,8 @@ class Stage1Trainer(SegmentedTrainer):
         self.optim.load_state_dict(state["optimizer"])
 
     def make_env_factory(self):
-        return functools.partial(make_training_env, self.sim, self.transforms, self.agent.make_primer(),
-                                 self.algo.num_envs, device=str(self.device), reward_scale=self.algo.reward_scale)
+        return functools.partial(make_env, self.algo.num_envs, self.sim, self.transforms, device=str(self.device),
+                                 primers=[self.agent.make_primer()], reward_scale=self.algo.reward_scale)
 
     def train_batch(self, data: TensorDict, bar, collect_seconds: float):
         start = time.perf_counter()

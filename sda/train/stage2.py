@@ -36,13 +36,6 @@ from sda.train.stage1 import obs_shape
 from sda.transforms.stack import TransformsConfig, make_env
 
 
-def make_stage2_env(sim: SimConfig, transforms: TransformsConfig, primers, num_envs: int, seed: int, device: str):
-    env = make_env(num_envs, sim, transforms, seed=seed, device=device)
-    for primer in primers:
-        env.append_transform(primer.clone())
-    return env
-
-
 def latent_scores(z_hat: torch.Tensor, z: torch.Tensor) -> dict:
     return {"mse": nn.functional.mse_loss(z_hat, z).item(),
             "cosine": nn.functional.cosine_similarity(z_hat, z, dim=-1).mean().item()}
@@ -88,8 +81,8 @@ class Stage2Trainer(SegmentedTrainer):
 
     def make_env_factory(self, split: str | None = None):
         sim = self.sim if split is None else dataclasses.replace(self.sim, split=split, num_scenes=0)
-        return functools.partial(make_stage2_env, sim, self.transforms, self.agent.primers, self.stage2.num_envs,
-                                 device=str(self.device))
+        return functools.partial(make_env, self.stage2.num_envs, sim, self.transforms, device=str(self.device),
+                                 primers=self.agent.primers)
 
     def samples(self, data: TensorDict) -> TensorDict:
         """One (feature history, action history, true z) sample per collected step."""

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from torchrl.envs import Compose, InitTracker, ObservationNorm, RewardSum, StepCounter, TransformedEnv
+from torchrl.envs import Compose, InitTracker, ObservationNorm, RewardScaling, RewardSum, StepCounter, TransformedEnv
 
 from sda.envs.torchrl_env import make_torchrl_env
 from sda.sim.config import SimConfig
@@ -66,8 +66,18 @@ def build_transforms(cfg: TransformsConfig, sim: SimConfig) -> Compose:
     return Compose(*parts)
 
 
-def make_env(num_envs: int, sim: SimConfig, transforms: TransformsConfig, seed: int = 0,
-             device="cpu") -> TransformedEnv:
-    """The batched env with the configured transform stack."""
+def make_env(num_envs: int, sim: SimConfig, transforms: TransformsConfig, seed: int = 0, device="cpu",
+             primers=(), reward_scale: float = 1.0) -> TransformedEnv:
+    """The batched env with the configured transform stack.
+
+    ``primers`` (a policy's recurrent-state primers) are appended, cloned, after it.
+    ``reward_scale`` multiplies the reward after the stack's ``RewardSum``, so logged
+    returns keep their units while a critic learns values of order one.
+    """
     base = make_torchrl_env(num_envs, seed=seed, device=device, **sim.to_dict())
-    return TransformedEnv(base, build_transforms(transforms, sim))
+    env = TransformedEnv(base, build_transforms(transforms, sim))
+    for primer in primers:
+        env.append_transform(primer.clone())
+    if reward_scale != 1.0:
+        env.append_transform(RewardScaling(loc=0.0, scale=reward_scale))
+    return env
