@@ -5,7 +5,8 @@ import json
 import numpy as np
 import pytest
 
-from sda.eval.latent import analyse, collect, embed, fidelity_by_behaviour, separation
+from sda.eval.latent import (analyse, collect, embed, fidelity_by_behaviour, offsets_from_hgps, position_probe,
+                             separation)
 from tests.stage_runs import stage2
 
 
@@ -29,11 +30,14 @@ def test_separated_behaviours_score_high_and_mixed_ones_do_not():
 def test_a_tiny_run_end_to_end(tmp_path, stage1_run):
     data = collect(stage1_run, "stage1", episodes=2, max_steps=30)
     assert data["z"].shape == data["z_true"].shape and len(data["behaviour"]) == 60
+    assert data["offset"].shape == (60, 2) and list(np.unique(data["episode"])) == [0, 1]
+    assert np.all(np.linalg.norm(data["offset"], axis=1) > 0)  # the humanoid is never on the robot
     np.testing.assert_allclose(data["z"], data["z_true"], atol=1e-6)  # stage 1 acts with the true z
     scores = analyse(data, "stage1", tmp_path / "latent")
     assert (tmp_path / "latent" / "tsne.png").stat().st_size > 1000
     assert json.loads((tmp_path / "latent" / "scores.json").read_text())["latent"]["points"] == 60
     assert scores["agent"] == "stage1"
+    assert scores["latent"]["position"]["test_episodes"] == 1  # 30 % of 2 episodes, rounded up
 
 
 def test_fidelity_by_behaviour_on_hand_made_latents():
@@ -56,3 +60,20 @@ def test_a_tiny_stage2_run_acting_with_z_hat_or_with_the_true_z(tmp_path, stage1
         collect(stage1_run, "stage1", episodes=1, max_steps=30, act_with="z")
     scores = analyse(expert, "stage2", tmp_path / "latent")
     assert np.isclose(sum(b["share"] for b in scores["by_behaviour"].values()), 1.0)
+
+
+def test_the_position_probe_reads_a_linear_code_of_the_offset_and_not_noise():
+    rng = np.random.default_rng(0)
+    episodes = np.repeat(np.arange(10), 50)
+    hgps = np.stack([rng.uniform(0.5, 20.0, 500), rng.uniform(-np.pi, np.pi, 500)], axis=1)
+    offsets = offsets_from_hgps(hgps)
+    np.testing.assert_allclose(offsets[:, 0] ** 2 + offsets[:, 1] ** 2, hgps[:, 0] ** 2, rtol=1e-9)
+    np.testing.assert_allclose(offsets_from_hgps(np.array([[2.0, np.pi / 2]])), [[0.0, 2.0]], atol=1e-12)  # left
+    # a latent that holds the offset and the distance linearly (mixed into 8 dimensions)
+    code = np.concatenate([offsets, hgps[:, :1]], axis=1) @ rng.normal(size=(3, 8))
+    good = position_probe(code + rng.normal(0, 0.01, code.shape), offsets, episodes)
+    assert good["r2_offset_xy"] > 0.99 and good["r2_distance"] > 0.99
+    assert good["test_episodes"] == 3 and good["test_steps"] == 150  # whole episodes held out
+    noise = position_probe(rng.normal(size=(500, 8)), offsets, episodes)
+    assert noise["r2_offset_xy"] < 0.05 and noise["r2_distance"] < 0.05
+    assert np.isnan(position_probe(code, offsets, np.zeros(500))["r2_distance"])  # one episode: nothing held out

@@ -14,7 +14,12 @@ Episodes are the run's own task (its env config, e.g. env=search) on ``--split``
   per behaviour too (share of steps, cosine, MSE, |z|), since z's size depends on the
   humanoid's distance. ``--act-with z`` lets the stage-2 agent act with the true z (the
   stage-1 policy) while z_hat is still computed: psi's fidelity on the states stage 1
-  reaches, which its own z_hat may never reach.
+  reaches, which its own z_hat may never reach;
+* ``position``: does the latent say where the humanoid is? The held-out R² of a linear
+  (ridge) probe from the latent to the humanoid's offset from the robot in the robot's
+  frame (metres, x forward, y left, from the simulator's hGPS) and to its distance,
+  split by episode (issue 11's question: does z predict where the humanoid is relative
+  to the robot?).
 
 Writes ``latents.npz``, ``scores.json`` and ``tsne.png`` (scikit-learn's t-SNE).
 """
@@ -22,6 +27,7 @@ Writes ``latents.npz``, ``scores.json`` and ``tsne.png`` (scikit-learn's t-SNE).
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 from pathlib import Path
 
@@ -31,10 +37,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
-from sklearn.linear_model import LogisticRegression  # noqa: E402
+from sklearn.linear_model import LogisticRegression, Ridge  # noqa: E402
+from sklearn.metrics import r2_score, silhouette_score  # noqa: E402
 from sklearn.manifold import TSNE  # noqa: E402
-from sklearn.metrics import silhouette_score  # noqa: E402
-from sklearn.model_selection import train_test_split  # noqa: E402
+from sklearn.model_selection import GroupShuffleSplit, train_test_split  # noqa: E402
 from sklearn.pipeline import make_pipeline  # noqa: E402
 from sklearn.preprocessing import StandardScaler  # noqa: E402
 from torchrl.envs.utils import ExplorationType, set_exploration_type  # noqa: E402
@@ -70,6 +76,28 @@ def separation(latents: np.ndarray, labels: np.ndarray, seed: int = 0) -> dict:
                   "silhouette": float(silhouette_score(latents[pick], labels[pick]))}
 
 
+def offsets_from_hgps(hgps: np.ndarray) -> np.ndarray:
+    """(distance, bearing) rows -> the humanoid's (x forward, y left) offset in metres."""
+    return np.stack([hgps[:, 0] * np.cos(hgps[:, 1]), hgps[:, 0] * np.sin(hgps[:, 1])], axis=1)
+
+
+def position_probe(latents: np.ndarray, offsets: np.ndarray, episodes: np.ndarray, seed: int = 0) -> dict:
+    """Held-out R² of a standardised ridge regression from the latent to the humanoid's
+    (x, y) offset (the mean of the two R²) and to its distance. The split is by episode,
+    70/30: neighbouring steps are nearly equal, so a split by step would score memory, not
+    a linear read-out. 1 is a perfect read-out, 0 no better than each target's mean; NaN
+    with fewer than 2 episodes (nothing to hold out)."""
+    if len(np.unique(episodes)) < 2:
+        return {"test_steps": 0, "test_episodes": 0, "r2_offset_xy": float("nan"), "r2_distance": float("nan")}
+    train, test = next(GroupShuffleSplit(n_splits=1, test_size=0.3, random_state=seed).split(latents, groups=episodes))
+    targets = np.concatenate([offsets, np.linalg.norm(offsets, axis=1, keepdims=True)], axis=1)
+    probe = make_pipeline(StandardScaler(), Ridge(alpha=1.0)).fit(latents[train], targets[train])
+    predicted = probe.predict(latents[test])
+    return {"test_steps": int(len(test)), "test_episodes": int(len(np.unique(episodes[test]))),
+            "r2_offset_xy": float(r2_score(targets[test, :2], predicted[:, :2])),
+            "r2_distance": float(r2_score(targets[test, 2], predicted[:, 2]))}
+
+
 def embed(latents: np.ndarray, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """2-D t-SNE of at most MAX_POINTS steps; returns the embedding and the chosen rows."""
     rng = np.random.default_rng(seed)
@@ -99,7 +127,7 @@ def collect(run, agent: str, episodes: int, split: str = "test", max_steps: int 
             act_with: str = "z_hat") -> dict:
     """Per step of ``episodes`` fixed episodes of the run's own task: the latent the
     policy acted with (stage 2: z_hat, whatever it acts with), the true latent, and the
-    behaviour label."""
+    behaviour label, the humanoid's offset from the robot and the episode's index."""
     loaded = load_agent(run, agent)
     sim = make_config(**{**loaded.config["env"], "split": split, "num_scenes": 0,
                          **({"max_steps": max_steps} if max_steps else {})})
@@ -112,7 +140,7 @@ def collect(run, agent: str, episodes: int, split: str = "test", max_steps: int 
     env = make_env(1, sim, loaded.transforms, primers=primers)
     true_latent = loaded.stage1.latent
     key = "z_hat" if agent == "stage2" else "z"
-    steps = {"z": [], "z_true": [], "behaviour": []}
+    steps = {"z": [], "z_true": [], "behaviour": [], "hgps": [], "episode": []}
     with set_exploration_type(ExplorationType.DETERMINISTIC):
         for episode in tqdm(range(episodes), desc="latents", unit="episode"):
             base_env(env).queue_episodes([episode])
@@ -122,12 +150,15 @@ def collect(run, agent: str, episodes: int, split: str = "test", max_steps: int 
                 steps["z"].append(td[key][0].clone())
                 steps["z_true"].append(true_latent(td.select(*true_latent.in_keys).clone())["z"][0])
                 steps["behaviour"].append(int(td["behaviour"][0]))
+                steps["hgps"].append(td["hgps"][0].clone())
+                steps["episode"].append(episode)
                 out, td = env.step_and_maybe_reset(td)
                 if out["next", "done"][0].item():
                     break
     env.close()
     return {"z": torch.stack(steps["z"]).numpy(), "z_true": torch.stack(steps["z_true"]).numpy(),
-            "behaviour": np.array(steps["behaviour"])}
+            "behaviour": np.array(steps["behaviour"]),
+            "offset": offsets_from_hgps(torch.stack(steps["hgps"]).numpy()), "episode": np.array(steps["episode"])}
 
 
 def cosines(z_hat: np.ndarray, z: np.ndarray) -> np.ndarray:
@@ -150,9 +181,10 @@ def analyse(data: dict, agent: str, out_dir: Path) -> dict:
     out_dir.mkdir(parents=True, exist_ok=True)
     np.savez_compressed(out_dir / "latents.npz", **data)
     labels = data["behaviour"]
-    scores = {"agent": agent, "latent": separation(data["z"], labels)}
+    probe = functools.partial(position_probe, offsets=data["offset"], episodes=data["episode"])
+    scores = {"agent": agent, "latent": separation(data["z"], labels) | {"position": probe(data["z"])}}
     if agent == "stage2":
-        scores["true_latent"] = separation(data["z_true"], labels)
+        scores["true_latent"] = separation(data["z_true"], labels) | {"position": probe(data["z_true"])}
         scores["cosine_z_hat_z"] = float(cosines(data["z"], data["z_true"]).mean())
         scores["by_behaviour"] = fidelity_by_behaviour(data["z"], data["z_true"], labels)
     (out_dir / "scores.json").write_text(json.dumps(scores, indent=2))
