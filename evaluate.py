@@ -14,8 +14,6 @@ directory.
 
 from __future__ import annotations
 
-import csv
-import json
 import logging
 from pathlib import Path
 
@@ -25,7 +23,7 @@ from omegaconf import DictConfig
 
 from sda.checkpoint import claim_run_dir
 from sda.config import apply_threads, eval_config, launcher_jobs, register_configs
-from sda.eval.runner import evaluate, record_videos
+from sda.eval.runner import evaluate, record_videos, write_evaluation
 from sda.eval.tables import metrics_table
 
 log = logging.getLogger(__name__)
@@ -43,11 +41,7 @@ def main(node: DictConfig) -> None:
 
 def write_outputs(cfg, out: Path):
     rows, summary = evaluate(cfg)
-    with open(out / "episodes.csv", "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
-    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    write_evaluation(out, rows, summary)
     for path in record_videos(cfg, out) if cfg.videos else []:
         log.info("video %s", path)
     print(metrics_table({f"{cfg.agent} ({cfg.env.split}, {cfg.episodes} episodes)": rows}))

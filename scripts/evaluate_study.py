@@ -8,9 +8,10 @@ the paper's Table 1 beside it (written to ``results/study/table.md``).
     python scripts/evaluate_study.py --episodes 20
     python scripts/evaluate_study.py --budget     # seed 0 of each row at every snapshot, paired tests
 
-A row is evaluated over its finished training seeds, one ``evaluate.py`` call into
-``results/study/eval_ROW``; it is evaluated again only when that set of seeds changed.
-Unfinished runs are named and left out.
+A row is evaluated over its finished training seeds into ``results/study/eval_ROW``:
+a seed that finished since is evaluated alone (one ``evaluate.py`` call) and its episodes
+are added to those of the seeds evaluated before, which are kept (deterministic actions
+on the same episodes give the same numbers again). Unfinished runs are named and left out.
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ from run_study import ROOT, study_queue  # noqa: E402
 
 from sda.checkpoint import frames_of  # noqa: E402
 from sda.eval.paired import paired_rows, paired_table, read_episodes  # noqa: E402
+from sda.eval.runner import read_evaluation, summary_of, write_evaluation  # noqa: E402
 
 # table row -> (its eval directory, the runs' exp (run directory prefix), evaluated agent)
 ROWS = {
@@ -57,19 +59,38 @@ def finished_runs(prefix: str, jobs) -> tuple[list[str], list[str]]:
     return [shown(j.run_dir) for j in mine if j.done()], [shown(j.run_dir) for j in mine if not j.done()]
 
 
-def evaluated_runs(eval_dir: Path) -> list[str] | None:
+def evaluated_runs(eval_dir: Path, episodes: int) -> list[str]:
+    """The runs ``eval_dir`` holds evaluations of, on ``episodes`` episodes (none if it
+    holds another number of them, e.g. a quick look)."""
     summary = eval_dir / "summary.json"
-    return sorted(json.loads(summary.read_text())["per_run"]) if summary.is_file() else None
+    if not summary.is_file():
+        return []
+    held = json.loads(summary.read_text())
+    return sorted(held["per_run"]) if held["episodes"] == episodes else []
 
 
-def evaluate(eval_dir: Path, agent: str, runs: list[str], episodes: int, python: str, overrides=()):
-    """Evaluate into a fresh directory beside ``eval_dir`` and only then replace it, so an
-    interrupted evaluation never costs the previous one."""
+def evaluate(eval_dir: Path, agent: str, runs: list[str], episodes: int, python: str, overrides=(),
+             keep: bool = True):
+    """Evaluate the runs ``eval_dir`` does not hold yet (every run unless ``keep``) into
+    a fresh directory beside it, add the kept runs' episodes and only then replace it, so
+    an interrupted evaluation never costs the previous one and a new seed costs only its
+    own episodes. With nothing new (a run was taken out of the row) every run is evaluated."""
+    kept = [run for run in evaluated_runs(eval_dir, episodes) if run in runs] if keep else []
+    new = [run for run in runs if run not in kept] or runs
+    kept = [run for run in kept if run not in new]
     fresh = eval_dir.with_name(eval_dir.name + ".new")
     shutil.rmtree(fresh, ignore_errors=True)  # a partial one from an interrupted call
-    subprocess.run([python, str(ROOT / "evaluate.py"), f"agent={agent}", f"checkpoints=[{','.join(runs)}]",
+    subprocess.run([python, str(ROOT / "evaluate.py"), f"agent={agent}", f"checkpoints=[{','.join(new)}]",
                     "+env=search", "env.split=test", f"episodes={episodes}", "num_envs=10", "progress=false",
                     f"hydra.run.dir={fresh}", *overrides], cwd=ROOT, check=True)
+    if kept:
+        old_rows, _ = read_evaluation(eval_dir)
+        new_rows, summary = read_evaluation(fresh)
+        rows = [r for r in old_rows if r["run"] in kept] + new_rows
+        write_evaluation(fresh, rows, summary_of(rows, summary["agent"], summary["split"], episodes,
+                                                 summary["transform_overrides"]))
+        log = fresh / "evaluate.log"  # the kept runs' log first: where every number came from
+        log.write_text((eval_dir / "evaluate.log").read_text() + log.read_text())
     shutil.rmtree(eval_dir, ignore_errors=True)
     fresh.rename(eval_dir)
 
@@ -104,9 +125,11 @@ def study_table(jobs, out: Path, episodes: int = 100, redo: bool = False, python
         if not done:
             continue
         eval_dir = out / f"eval_{eval_name}"
-        if redo or evaluated_runs(eval_dir) != sorted(done):
-            print(f"{name}: evaluating {', '.join(done)} on {episodes} test episodes", flush=True)
-            evaluate(eval_dir, agent, done, episodes, python, overrides)
+        held = [] if redo else evaluated_runs(eval_dir, episodes)
+        if held != sorted(done):
+            new = [run for run in done if run not in held]
+            print(f"{name}: evaluating {', '.join(new)} on {episodes} test episodes", flush=True)
+            evaluate(eval_dir, agent, done, episodes, python, overrides, keep=not redo)
         table[name] = eval_dir
     if REFERENCE not in table:
         return ""

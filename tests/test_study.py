@@ -5,6 +5,7 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from sda.checkpoint import finalize, load_checkpoint, newest_frames
@@ -102,6 +103,7 @@ def test_evaluate_study_builds_the_table_from_finished_runs_and_keeps_evaluation
     import dataclasses
 
     from tests.stage_runs import MODEL, config, stage2
+    from sda.eval.runner import read_evaluation
     from sda.train.logs import RunLogger
     from sda.train.stage1 import Stage1Trainer
     from sda.transforms.stack import TransformsConfig
@@ -126,6 +128,24 @@ def test_evaluate_study_builds_the_table_from_finished_runs_and_keeps_evaluation
     assert summary["agent"] == "stage2" and summary["episodes"] == 2
     evaluate_study.study_table(jobs, tmp_path, episodes=2, overrides=quick)
     assert "evaluating" not in capsys.readouterr().out  # nothing new: the evaluations are kept
+
+    # a second seed finishes: only it is evaluated, its episodes added to the kept ones
+    Stage1Trainer(config(snapshot_every=64, seed=1), tmp_path / "traj20_robot_seed1",
+                  RunLogger(tmp_path / "traj20_robot_seed1", "s1", ["csv"], progress=False)).train()
+    jobs.append(run_study.Job("s", "traj20_robot", 1, "search", tmp_path / "traj20_robot_seed1", 64, None))
+    before = json.loads((tmp_path / "eval_sda_stage1" / "summary.json").read_text())["per_run"]
+    table = evaluate_study.study_table(jobs, tmp_path, episodes=2, overrides=quick)
+    out = capsys.readouterr().out
+    seed1 = str(tmp_path / "traj20_robot_seed1")
+    assert out.count("evaluating") == 2 and f"SDA S1 (GT traj): evaluating {seed1} on" in out
+    merged = json.loads((tmp_path / "eval_sda_stage1" / "summary.json").read_text())
+    assert list(merged["per_run"]) == [*before, seed1] and all(merged["per_run"][r] == before[r] for r in before)
+    assert len(read_evaluation(tmp_path / "eval_sda_stage1")[0]) == 4  # 2 runs x 2 episodes
+    evaluate_study.study_table(jobs, tmp_path, episodes=2, redo=True, overrides=quick)
+    assert json.loads((tmp_path / "eval_sda_stage1" / "summary.json").read_text()) == merged  # = all at once
+    distances = [run["TD"] for run in merged["per_run"].values()]  # the seeds' robots walk apart
+    assert merged["std"]["TD"] == pytest.approx(np.std(distances, ddof=1)) and merged["std"]["TD"] > 0
+    assert f"{np.mean(distances):.2f} ± {np.std(distances, ddof=1):.2f}" in table.split("SDA S1 (GT traj) |")[1]
     budget = evaluate_study.budget_report(tmp_path, episodes=2, overrides=quick)
     assert "### SDA S1 (GT traj) vs Baseline, 64 frames (seed 0)" in budget
     assert "### SDA S1 (GT traj) vs no adaptation, 64 frames (seed 0)" in budget and "| S |" in budget

@@ -9,6 +9,8 @@ deviation of those over runs (training seeds).
 
 from __future__ import annotations
 
+import csv
+import json
 from pathlib import Path
 
 import numpy as np
@@ -63,13 +65,43 @@ def evaluate(cfg: EvalConfig) -> tuple[list[dict], dict]:
             env.close()
         rows += [{"run": str(run)} | r for r in result]
     bar.close()
-    per_run = {str(run): summarize([r for r in rows if r["run"] == str(run)]) for run in runs}
-    summary = {"agent": cfg.agent, "split": cfg.env.split, "episodes": cfg.episodes,
-               "transform_overrides": cfg.transforms.given(), "per_run": per_run,
-               "mean": {k: float(np.mean([p[k] for p in per_run.values()])) for k in METRIC_NAMES},
-               "std": {k: float(np.std([p[k] for p in per_run.values()], ddof=1)) if len(runs) > 1 else 0.0
-                       for k in METRIC_NAMES}}
-    return rows, summary
+    return rows, summary_of(rows, cfg.agent, cfg.env.split, cfg.episodes, cfg.transforms.given())
+
+
+def summary_of(rows: list[dict], agent: str, split: str, episodes: int, transform_overrides: dict) -> dict:
+    """The summary of per-episode rows: each run's means (runs in the rows' order), then
+    the mean and standard deviation of those over runs (training seeds)."""
+    runs = list(dict.fromkeys(r["run"] for r in rows))
+    per_run = {run: summarize([r for r in rows if r["run"] == run]) for run in runs}
+    return {"agent": agent, "split": split, "episodes": episodes, "transform_overrides": transform_overrides,
+            "per_run": per_run,
+            "mean": {k: float(np.mean([p[k] for p in per_run.values()])) for k in METRIC_NAMES},
+            "std": {k: float(np.std([p[k] for p in per_run.values()], ddof=1)) if len(runs) > 1 else 0.0
+                    for k in METRIC_NAMES}}
+
+
+def write_evaluation(out: Path, rows: list[dict], summary: dict):
+    """``episodes.csv`` (one row per episode and run) and ``summary.json`` in ``out``."""
+    with open(Path(out) / "episodes.csv", "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    (Path(out) / "summary.json").write_text(json.dumps(summary, indent=2))
+
+
+def read_evaluation(folder: Path) -> tuple[list[dict], dict]:
+    """What ``write_evaluation`` wrote: the rows, numbers as floats (a float's CSV text
+    reads back exactly), "run" and text columns (the failure cause) as text, and the summary."""
+    with open(Path(folder) / "episodes.csv") as f:
+        rows = [{k: v if k == "run" else _number_or_text(v) for k, v in r.items()} for r in csv.DictReader(f)]
+    return rows, json.loads((Path(folder) / "summary.json").read_text())
+
+
+def _number_or_text(value: str) -> float | str:
+    try:
+        return float(value)
+    except ValueError:
+        return value
 
 
 def record_videos(cfg: EvalConfig, out_dir: Path) -> list[Path]:
