@@ -5,8 +5,8 @@ import json
 import numpy as np
 import pytest
 
-from sda.eval.latent import (analyse, collect, embed, fidelity_by_behaviour, offsets_from_hgps, position_probe,
-                             separation)
+from sda.eval.latent import (analyse, collect, embed, fidelity_by_behaviour, offsets_from_hgps, position_by_behaviour,
+                             position_probe, separation)
 from tests.stage_runs import stage2
 
 
@@ -77,3 +77,9 @@ def test_the_position_probe_reads_a_linear_code_of_the_offset_and_not_noise():
     noise = position_probe(rng.normal(size=(500, 8)), offsets, episodes)
     assert noise["r2_offset_xy"] < 0.05 and noise["r2_distance"] < 0.05
     assert np.isnan(position_probe(code, offsets, np.zeros(500))["r2_distance"])  # one episode: nothing held out
+    # per behaviour: the code holds the offset only on the steps labelled Follow (2)
+    labels = np.where(np.arange(500) % 50 < 25, 2, 0)
+    mixed = np.where((labels == 2)[:, None], code, rng.normal(size=code.shape))
+    by_behaviour = position_by_behaviour(mixed, offsets, episodes, labels)
+    assert set(by_behaviour) == {"Find", "Follow"}
+    assert by_behaviour["Follow"]["r2_distance"] > 0.99 and by_behaviour["Find"]["r2_distance"] < 0.05

@@ -18,7 +18,7 @@ Episodes are the run's own task (its env config, e.g. env=search) on ``--split``
 * ``position``: does the latent say where the humanoid is? The held-out R² of a linear
   (ridge) probe from the latent to the humanoid's offset from the robot in the robot's
   frame (metres, x forward, y left, from the simulator's hGPS) and to its distance,
-  split by episode (issue 11's question: does z predict where the humanoid is relative
+  over all steps and per behaviour, split by episode (issue 11's question: does z predict where the humanoid is relative
   to the robot?).
 
 Writes ``latents.npz``, ``scores.json`` and ``tsne.png`` (scikit-learn's t-SNE).
@@ -27,7 +27,6 @@ Writes ``latents.npz``, ``scores.json`` and ``tsne.png`` (scikit-learn's t-SNE).
 from __future__ import annotations
 
 import argparse
-import functools
 import json
 from pathlib import Path
 
@@ -96,6 +95,15 @@ def position_probe(latents: np.ndarray, offsets: np.ndarray, episodes: np.ndarra
     return {"test_steps": int(len(test)), "test_episodes": int(len(np.unique(episodes[test]))),
             "r2_offset_xy": float(r2_score(targets[test, :2], predicted[:, :2])),
             "r2_distance": float(r2_score(targets[test, 2], predicted[:, 2]))}
+
+
+def position_by_behaviour(latents: np.ndarray, offsets: np.ndarray, episodes: np.ndarray,
+                          labels: np.ndarray) -> dict:
+    """``position_probe`` on the steps of each behaviour label present: where the humanoid
+    is in view (Follow, Seek) a history of egocentric observations can say where it is;
+    while Find, nothing the robot sees can."""
+    return {name: position_probe(latents[labels == k], offsets[labels == k], episodes[labels == k])
+            for k, name in enumerate(BEHAVIOURS) if (labels == k).any()}
 
 
 def embed(latents: np.ndarray, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
@@ -181,10 +189,13 @@ def analyse(data: dict, agent: str, out_dir: Path) -> dict:
     out_dir.mkdir(parents=True, exist_ok=True)
     np.savez_compressed(out_dir / "latents.npz", **data)
     labels = data["behaviour"]
-    probe = functools.partial(position_probe, offsets=data["offset"], episodes=data["episode"])
-    scores = {"agent": agent, "latent": separation(data["z"], labels) | {"position": probe(data["z"])}}
+    def position(latents):
+        return {"position": position_probe(latents, data["offset"], data["episode"]),
+                "position_by_behaviour": position_by_behaviour(latents, data["offset"], data["episode"], labels)}
+
+    scores = {"agent": agent, "latent": separation(data["z"], labels) | position(data["z"])}
     if agent == "stage2":
-        scores["true_latent"] = separation(data["z_true"], labels) | {"position": probe(data["z_true"])}
+        scores["true_latent"] = separation(data["z_true"], labels) | position(data["z_true"])
         scores["cosine_z_hat_z"] = float(cosines(data["z"], data["z_true"]).mean())
         scores["by_behaviour"] = fidelity_by_behaviour(data["z"], data["z_true"], labels)
     (out_dir / "scores.json").write_text(json.dumps(scores, indent=2))
