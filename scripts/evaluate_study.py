@@ -38,6 +38,7 @@ ROWS = {
     "no adaptation": ("zero_z", "traj20_robot", "stage1_zero_z"),
     "SDA S2": ("sda_stage2", "traj20_robot_stage2", "stage2"),
     "SDA S2, DAgger mix + relative loss": ("sda_stage2_dagger", "traj20_robot_stage2_dagger", "stage2"),
+    "SDA S2, DAgger mix + relative + boxes": ("sda_stage2_boxes", "traj20_robot_stage2_boxes", "stage2"),
     "SDA S1, paper frame": ("paper_frame_stage1", "traj20", "stage1"),
     "no adaptation, paper frame": ("paper_frame_zero_z", "traj20", "stage1_zero_z"),
 }

@@ -155,22 +155,26 @@ STRUCTURAL = {
     "transforms": ("traj_length", "traj_frame", "traj_window"),
     "env": ("cameras", "depth_width", "depth_height", "hfov_deg", "max_depth"),
 }
-STAGE2_STRUCTURAL = {**STRUCTURAL, "stage2": ("history", "width", "depth")}
+STAGE2_STRUCTURAL = {**STRUCTURAL, "stage2": ("history", "history_inputs", "width", "depth")}
 
 
-def config_differences(saved: dict, current: dict, structural: dict = STRUCTURAL) -> list[str]:
-    """'section.key: checkpoint X, config Y' for every structural setting that differs."""
+def config_differences(saved: dict, current: dict, structural: dict = STRUCTURAL, defaults: dict | None = None
+                       ) -> list[str]:
+    """'section.key: checkpoint X, config Y' for every structural setting that differs. A
+    setting the checkpoint predates counts as its value in ``defaults`` (today's default
+    config, ``TrainConfig().to_dict()``): a new setting's default is the old behaviour."""
     diffs = []
     for section, keys in structural.items():
-        old, new = saved.get(section, {}), current.get(section, {})
+        old, new = {**(defaults or {}).get(section, {}), **saved.get(section, {})}, current.get(section, {})
         for key in keys or sorted(set(old) | set(new)):
             if old.get(key) != new.get(key):
                 diffs.append(f"{section}.{key}: checkpoint {old.get(key)!r}, config {new.get(key)!r}")
     return diffs
 
 
-def check_compatible(saved: dict, current: dict, path, structural: dict = STRUCTURAL) -> None:
-    diffs = config_differences(saved, current, structural)
+def check_compatible(saved: dict, current: dict, path, structural: dict = STRUCTURAL, defaults: dict | None = None
+                     ) -> None:
+    diffs = config_differences(saved, current, structural, defaults)
     if diffs:
         raise ValueError(f"checkpoint {path} was trained with a different model: " + "; ".join(diffs))
 

@@ -89,11 +89,48 @@ def test_expert_share_collects_with_the_true_z_in_some_sub_envs_and_deploys_with
 
 
 @pytest.mark.parametrize("change, message", [({"loss": "l1"}, "stage2.loss='l1' is invalid"),
-                                             ({"expert_share": 1.0}, "stage2.expert_share=1.0 is invalid")])
+                                             ({"expert_share": 1.0}, "stage2.expert_share=1.0 is invalid"),
+                                             ({"history_inputs": ["depth"]}, "stage2.history_inputs=.'depth'. is"),
+                                             ({"history_inputs": []}, "stage2.history_inputs=.. is invalid"),
+                                             ({"history_inputs": ["bbox", "bbox"]}, "a non-empty list of distinct")])
 def test_bad_stage2_settings_are_named(change, message):
     from sda.models.config import Stage2Config
     with pytest.raises(ValueError, match=message):
         Stage2Config(**change)
+
+
+def test_the_adapter_can_read_the_detector_boxes_too(tmp_path, stage1_run):
+    import dataclasses
+
+    from sda.eval.runner import evaluate
+    from sda.config import EvalConfig
+    from tests.stage_runs import S2, SIM
+    boxes = dataclasses.replace(S2, history_inputs=["perception", "bbox"])
+    trainer = stage2(tmp_path, stage1_run, frames=512, stage2=boxes)
+    assert trainer.adapter.feature_dim == MODEL.perception_dim + 5  # one camera, 5 numbers per box
+    env = trainer.make_env_factory()(seed=0)
+    td = trainer.policy(env.reset())
+    newest = td["next", "feature_history"][:, -1]  # this step's features, appended for the next step
+    assert torch.equal(newest, torch.cat([td["perception"], td["bbox"].flatten(-2)], dim=-1))
+    trainer.train()
+    assert read(trainer.out_dir, "train/mse")
+    rows, _ = evaluate(EvalConfig(agent="stage2", checkpoints=[str(trainer.out_dir)], episodes=1, num_envs=1,
+                                  env=dataclasses.replace(SIM, max_steps=20), progress=False))
+    assert len(rows) == 1  # loads and deploys from its checkpoint's config
+    with pytest.raises(ValueError, match=r"stage2.history_inputs: checkpoint \['perception', 'bbox'\], config"):
+        stage2(tmp_path, stage1_run, frames=1024).resume()  # the default adapter cannot resume this run
+
+
+def test_a_checkpoint_from_before_a_setting_resumes_as_its_default(tmp_path, stage1_run):
+    from sda.checkpoint import Checkpoints
+    trainer = stage2(tmp_path, stage1_run, frames=512)
+    trainer.train()
+    state = load_checkpoint(trainer.checkpoints.latest())
+    del state["config"]["stage2"]["history_inputs"]  # as the code before the setting wrote it
+    Checkpoints(trainer.out_dir / "checkpoints").save(state, 1024)
+    again = stage2(tmp_path, stage1_run, frames=1024)
+    again.resume()
+    assert again.frames == 512
 
 
 def test_stage2_refuses_a_stage2_checkpoint_as_its_stage1(tmp_path, stage1_run):

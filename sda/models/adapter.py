@@ -29,11 +29,12 @@ class MixerBlock(nn.Module):
 
 class Adapter(nn.Module):
     def __init__(self, history: int, feature_dim: int, action_dim: int = 2, latent_dim: int = 128,
-                 width: int = 128, depth: int = 2):
+                 width: int = 128, depth: int = 2, inputs: tuple[str, ...] = ("perception",)):
         super().__init__()
         if history < 1 or depth < 1 or width < 1:
             raise ValueError(f"adapter needs history, depth and width >= 1, got {history}, {depth}, {width}")
         self.history, self.feature_dim, self.action_dim = history, feature_dim, action_dim
+        self.inputs = tuple(inputs)  # the per-step features it reads, concatenated in this order (their names)
         self.embed = nn.Linear(feature_dim + action_dim, width)
         self.blocks = nn.Sequential(*[MixerBlock(history, width) for _ in range(depth)])
         self.norm = nn.LayerNorm(width)

@@ -3,7 +3,7 @@ observation shapes the networks are sized from."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from torchrl.data import Composite, TensorSpec
 
@@ -63,6 +63,7 @@ class ModelConfig(CheckedConfig):
 
 ACT_WITH = ("z_hat", "z")
 LATENT_LOSSES = ("mse", "relative")  # sda/train/stage2.py: LOSSES
+HISTORY_INPUTS = ("perception", "bbox")  # sda/models/stage2.py: HISTORY_FEATURES
 
 
 @dataclass
@@ -72,6 +73,9 @@ class Stage2Config(CheckedConfig):
     section = "stage2"
 
     history: int = 20  # N: steps of perception features and actions the adapter sees
+    # what psi sees of each of those steps: the frozen stage-1 perception features (the
+    # paper's x), and optionally the raw detector boxes ("bbox"; not the paper's)
+    history_inputs: list[str] = field(default_factory=lambda: ["perception"])
     width: int = 128  # mixer width
     depth: int = 2  # mixer blocks
     act_with: str = "z_hat"  # deploy with the adapter's latent (DAgger); "z": with the true one
@@ -97,6 +101,9 @@ class Stage2Config(CheckedConfig):
         self.require(self.act_with in ACT_WITH, "act_with", f"one of {ACT_WITH}")
         self.require(self.lr > 0, "lr", "must be > 0")
         self.require(self.loss in LATENT_LOSSES, "loss", f"one of {LATENT_LOSSES}")
+        inputs = self.history_inputs
+        self.require(len(inputs) >= 1 and set(inputs) <= set(HISTORY_INPUTS) and len(set(inputs)) == len(inputs),
+                     "history_inputs", f"a non-empty list of distinct names from {HISTORY_INPUTS}")
         self.require(0 <= self.expert_share < 1, "expert_share", "in [0, 1): some sub-envs must act with z_hat")
 
 

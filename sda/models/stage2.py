@@ -22,24 +22,35 @@ from torchrl.data import Composite, Unbounded
 from torchrl.envs.transforms import TensorDictPrimer
 
 from sda.models.adapter import Adapter
-from sda.models.config import ACT_WITH, PRIVILEGED_KEYS, ModelConfig, ObsShape, Stage2Config
+from sda.models.config import ACT_WITH, HISTORY_INPUTS, PRIVILEGED_KEYS, ModelConfig, ObsShape, Stage2Config
 from sda.models.latent import LatentHold
 from sda.models.policy import Agent
 
 HISTORY_KEY = "feature_history"
 
 
-class FeatureHistory(TensorDictModuleBase):
-    """Appends this step's perception features to the history for the next step."""
+# stage2.history_inputs name -> the size of its per-step features, from the stage-1 model
+# and the observations; each is read from the tensordict key of its name
+HISTORY_FEATURES = {
+    "perception": lambda model, obs: model.perception_dim,  # the frozen stage-1 CNN's features (the paper's x)
+    "bbox": lambda model, obs: obs.boxes * obs.cameras,  # the detector boxes, raw
+}
+assert tuple(HISTORY_FEATURES) == HISTORY_INPUTS
 
-    def __init__(self, length: int, dim: int):
+
+class FeatureHistory(TensorDictModuleBase):
+    """Appends this step's features (``inputs``, flattened and concatenated) to the
+    history for the next step."""
+
+    def __init__(self, length: int, dim: int, inputs: tuple[str, ...] = ("perception",)):
         super().__init__()
         self.length, self.dim = length, dim
-        self.in_keys = ["perception", HISTORY_KEY]
+        self.in_keys = [*inputs, HISTORY_KEY]
         self.out_keys = [("next", HISTORY_KEY)]
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
-        features = tensordict.get("perception")
+        lead = tensordict.batch_size
+        features = torch.cat([tensordict.get(key).reshape(*lead, -1) for key in self.in_keys[:-1]], dim=-1)
         history = tensordict.get(HISTORY_KEY, None)
         if history is None:
             history = features.new_zeros(features.shape[:-1] + (self.length, self.dim))
@@ -86,7 +97,9 @@ class Stage2Agent:
 
 def build_adapter(model: ModelConfig, stage2: Stage2Config, obs: ObsShape) -> Adapter:
     """psi, sized from the stage-1 model (its perception features and latent) and the env."""
-    return Adapter(stage2.history, model.perception_dim, obs.action_dim, model.latent_dim, stage2.width, stage2.depth)
+    features = sum(HISTORY_FEATURES[name](model, obs) for name in stage2.history_inputs)
+    return Adapter(stage2.history, features, obs.action_dim, model.latent_dim, stage2.width, stage2.depth,
+                   stage2.history_inputs)
 
 
 def privileged_reads(policy) -> list:
@@ -117,7 +130,7 @@ def build_stage2_agent(stage1: Agent, adapter: Adapter, act_with: str = "z_hat",
     for p in stage1.modules.parameters():
         p.requires_grad_(False)
     true_latent = TensorDictModule(stage1.latent.module, in_keys=list(stage1.latent.in_keys), out_keys=["z_true"])
-    history = FeatureHistory(adapter.history, adapter.feature_dim)
+    history = FeatureHistory(adapter.history, adapter.feature_dim, adapter.inputs)
     psi = TensorDictModule(AdapterInput(adapter), in_keys=[HISTORY_KEY, "action_history"], out_keys=["z_hat"])
     hold = LatentHold(adapter.out.out_features, hold_every, in_key="z_hat", out_key="z")
     latent = [psi, hold] if act_with == "z_hat" else [psi, stage1.latent]

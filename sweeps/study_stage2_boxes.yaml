@@ -1,0 +1,30 @@
+# @package _global_
+# Stage 2 of the study, the DAgger-mix recipe (sweeps/study_stage2_dagger.yaml) with the
+# detector boxes in psi's history too (issue 11 diagnosis row, seed 0). Why, measured with
+# `python -m sda.eval.latent` on traj20_robot seed 0 (README, Results): the stage-1 z is a
+# linear code of where the humanoid is (held-out R^2 0.999), stage 2's z_hat is not (R^2
+# about 0), and on the steps the humanoid is followed (in view) the frozen stage-1
+# perception features psi reads hold its position far worse than the raw boxes do. So psi
+# also reads each step's boxes (stage2.history_inputs).
+#   train:    python scripts/run_study.py  (after the main sweeps)  or  python train.py -m +sweep=study_stage2_boxes
+#   evaluate: python scripts/evaluate_study.py   (row "SDA S2, DAgger mix + relative + boxes")
+stage: 2
+stage1_checkpoint: results/study/${exp_name}_seed${seed}
+total_frames: 1024000
+checkpoint_every: 102400
+stage2:
+  loss: relative
+  expert_share: 0.5
+  history_inputs: [perception, bbox]
+logger:
+  backends: [csv]
+  progress: false
+hydra:
+  sweep:
+    dir: results/study
+    subdir: ${exp_name}_stage2_boxes_seed${seed}
+  sweeper:
+    params:
+      env: search
+      +exp: traj20_robot
+      seed: 0
