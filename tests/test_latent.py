@@ -38,6 +38,9 @@ def test_a_tiny_run_end_to_end(tmp_path, stage1_run):
     assert json.loads((tmp_path / "latent" / "scores.json").read_text())["latent"]["points"] == 60
     assert scores["agent"] == "stage1"
     assert scores["latent"]["position"]["test_episodes"] == 1  # 30 % of 2 episodes, rounded up
+    assert data["perception"].shape == (60, 16) and data["bbox"].shape == (60, 5)  # tiny model, one camera
+    assert set(scores["observations"]) == {"perception", "bbox"}
+    assert "Find" in scores["observations"]["bbox"]["position_by_behaviour"]
 
 
 def test_fidelity_by_behaviour_on_hand_made_latents():

@@ -18,8 +18,10 @@ Episodes are the run's own task (its env config, e.g. env=search) on ``--split``
 * ``position``: does the latent say where the humanoid is? The held-out R² of a linear
   (ridge) probe from the latent to the humanoid's offset from the robot in the robot's
   frame (metres, x forward, y left, from the simulator's hGPS) and to its distance,
-  over all steps and per behaviour, split by episode (issue 11's question: does z predict where the humanoid is relative
-  to the robot?).
+  over all steps and per behaviour, split by episode (issue 11's question: does z predict
+  where the humanoid is relative to the robot?); ``observations``: the same probe on what
+  stage 2's psi can read of each step, the perception features of the frozen stage-1
+  CNN and the raw detector boxes (is the position in psi's input at all?).
 
 Writes ``latents.npz``, ``scores.json`` and ``tsne.png`` (scikit-learn's t-SNE).
 """
@@ -135,7 +137,8 @@ def collect(run, agent: str, episodes: int, split: str = "test", max_steps: int 
             act_with: str = "z_hat") -> dict:
     """Per step of ``episodes`` fixed episodes of the run's own task: the latent the
     policy acted with (stage 2: z_hat, whatever it acts with), the true latent, and the
-    behaviour label, the humanoid's offset from the robot and the episode's index."""
+    behaviour label, the humanoid's offset from the robot, the episode's index, and the
+    step's perception features and detector boxes."""
     loaded = load_agent(run, agent)
     sim = make_config(**{**loaded.config["env"], "split": split, "num_scenes": 0,
                          **({"max_steps": max_steps} if max_steps else {})})
@@ -148,7 +151,7 @@ def collect(run, agent: str, episodes: int, split: str = "test", max_steps: int 
     env = make_env(1, sim, loaded.transforms, primers=primers)
     true_latent = loaded.stage1.latent
     key = "z_hat" if agent == "stage2" else "z"
-    steps = {"z": [], "z_true": [], "behaviour": [], "hgps": [], "episode": []}
+    steps = {"z": [], "z_true": [], "behaviour": [], "hgps": [], "episode": [], "perception": [], "bbox": []}
     with set_exploration_type(ExplorationType.DETERMINISTIC):
         for episode in tqdm(range(episodes), desc="latents", unit="episode"):
             base_env(env).queue_episodes([episode])
@@ -159,6 +162,8 @@ def collect(run, agent: str, episodes: int, split: str = "test", max_steps: int 
                 steps["z_true"].append(true_latent(td.select(*true_latent.in_keys).clone())["z"][0])
                 steps["behaviour"].append(int(td["behaviour"][0]))
                 steps["hgps"].append(td["hgps"][0].clone())
+                steps["perception"].append(td["perception"][0].clone())
+                steps["bbox"].append(td["bbox"][0].flatten().clone())
                 steps["episode"].append(episode)
                 out, td = env.step_and_maybe_reset(td)
                 if out["next", "done"][0].item():
@@ -166,7 +171,8 @@ def collect(run, agent: str, episodes: int, split: str = "test", max_steps: int 
     env.close()
     return {"z": torch.stack(steps["z"]).numpy(), "z_true": torch.stack(steps["z_true"]).numpy(),
             "behaviour": np.array(steps["behaviour"]),
-            "offset": offsets_from_hgps(torch.stack(steps["hgps"]).numpy()), "episode": np.array(steps["episode"])}
+            "offset": offsets_from_hgps(torch.stack(steps["hgps"]).numpy()), "episode": np.array(steps["episode"]),
+            "perception": torch.stack(steps["perception"]).numpy(), "bbox": torch.stack(steps["bbox"]).numpy()}
 
 
 def cosines(z_hat: np.ndarray, z: np.ndarray) -> np.ndarray:
@@ -189,11 +195,13 @@ def analyse(data: dict, agent: str, out_dir: Path) -> dict:
     out_dir.mkdir(parents=True, exist_ok=True)
     np.savez_compressed(out_dir / "latents.npz", **data)
     labels = data["behaviour"]
+
     def position(latents):
         return {"position": position_probe(latents, data["offset"], data["episode"]),
                 "position_by_behaviour": position_by_behaviour(latents, data["offset"], data["episode"], labels)}
 
-    scores = {"agent": agent, "latent": separation(data["z"], labels) | position(data["z"])}
+    scores = {"agent": agent, "latent": separation(data["z"], labels) | position(data["z"]),
+              "observations": {key: position(data[key]) for key in ("perception", "bbox")}}
     if agent == "stage2":
         scores["true_latent"] = separation(data["z_true"], labels) | position(data["z_true"])
         scores["cosine_z_hat_z"] = float(cosines(data["z"], data["z_true"]).mean())
