@@ -2,7 +2,7 @@
 # Stage 2 of the study, the DAgger-mix recipe (sweeps/study_stage2_dagger.yaml) with the
 # detector boxes in psi's history too (issue 11 diagnosis row, seed 0). Why, measured with
 # `python -m sda.eval.latent` on traj20_robot seed 0 (README, Results): the stage-1 z is a
-# linear code of where the humanoid is (held-out R^2 0.999), stage 2's z_hat is not (R^2
+# linear code of where the humanoid is (held-out R^2 1.00), stage 2's z_hat is not (R^2
 # about 0), and on the steps the humanoid is followed (in view) the frozen stage-1
 # perception features psi reads hold its position far worse than the raw boxes do. So psi
 # also reads each step's boxes (stage2.history_inputs).
