@@ -26,10 +26,10 @@ def test_the_report_tests_each_row_against_the_reference_and_prints_the_paper(tm
     close = evaluation(tmp_path / "close", "stage2", [metrics(0.40), metrics(0.60), metrics(0.51)])
     text = report({"Baseline": base, "SDA S2": sda, "Other": close}, "Baseline", paper="table1")
     lines = text.splitlines()
-    assert lines[2].startswith("| Baseline | 0.50 ± 0.02 |")
-    assert lines[3].startswith("| SDA S2 | 0.90 ± 0.02* |")  # significant
-    assert lines[4].startswith("| Other | 0.50 ± 0.10 |")  # not significant: no mark
-    assert "| SDA S2 (paper) | 0.91 ± 0.00 | 0.45 ± 0.00 | 0.39 ± 0.00 | 0.57 ± 0.00 |" in text
+    assert lines[2].startswith("| Baseline | 3 | 0.50 ± 0.02 |")
+    assert lines[3].startswith("| SDA S2 | 3 | 0.90 ± 0.02* |")  # significant
+    assert lines[4].startswith("| Other | 3 | 0.50 ± 0.10 |")  # not significant: no mark
+    assert "| SDA S2 (paper) | 0.91 | 0.45 | 0.39 | 0.57 |" in text  # published means: no spread, no count
     main([f"Baseline={base}", f"SDA S2={sda}", "--reference", "Baseline", "--format", "latex"])
     assert r"\begin{tabular}" in capsys.readouterr().out
     with pytest.raises(FileNotFoundError, match="summary.json does not exist"):

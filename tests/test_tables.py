@@ -27,11 +27,16 @@ def test_comparison_table_marks_only_significant_rows():
                "Noisy": seeds([0.40, 0.60, 0.51])}
     md = comparison_table(methods, "Baseline", metrics=("S",))
     lines = md.splitlines()
-    assert lines[2] == "| Baseline | 0.50 ± 0.02 |"
-    assert lines[3] == "| SDA | 0.80 ± 0.02* |"
-    assert lines[4] == "| Noisy | 0.50 ± 0.10 |"  # same mean, no mark
+    assert lines[0] == "| method | seeds | S |"
+    assert lines[2] == "| Baseline | 3 | 0.50 ± 0.02 |"
+    assert lines[3] == "| SDA | 3 | 0.80 ± 0.02* |"
+    assert lines[4] == "| Noisy | 3 | 0.50 ± 0.10 |"  # same mean, no mark
     tex = comparison_table(methods, "Baseline", metrics=("S",), fmt="latex")
-    assert r"SDA & $0.80 \pm 0.02^{*}$ \\" in tex and tex.startswith(r"\begin{tabular}{lc}")
+    assert r"SDA & $3$ & $0.80 \pm 0.02^{*}$ \\" in tex and tex.startswith(r"\begin{tabular}{lcc}")
+    # one seed: its mean alone (no spread to show, no test), and no seeds column when asked
+    single = comparison_table({"Baseline": seeds([0.5, 0.52]), "New": seeds([0.9])}, "Baseline", metrics=("S",),
+                              seed_counts=False).splitlines()
+    assert single[0] == "| method | S |" and single[3] == "| New | 0.90 |"
 
 
 def test_comparison_table_errors():

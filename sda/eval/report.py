@@ -66,8 +66,8 @@ def report(rows: dict[str, Path], reference: str, fmt: str = "markdown", paper: 
         published = paper_rows(paper, rows)
         if published:
             out.append(f"\nThe paper's {paper} (published means):\n")
-            out.append(comparison_table({reference: methods[reference]} | published, reference, fmt=fmt)
-                       .split("\n(mean")[0])
+            out.append(comparison_table({reference: methods[reference]} | published, reference, fmt=fmt,
+                                        seed_counts=False).split("\n(mean")[0])
     if compute:
         from sda.eval.compute import compute_table  # loads agents and times them: only when asked
         out.append("\n" + compute_table(rows, fmt))

@@ -40,9 +40,17 @@ def welch(a, b) -> tuple[float, float]:
     return float(result.statistic), float(result.pvalue)
 
 
+def _seeds_cell(values: np.ndarray) -> str:
+    if not len(values):
+        return "n/a"
+    return f"{values.mean():.2f} ± {values.std(ddof=1):.2f}" if len(values) > 1 else f"{values.mean():.2f}"
+
+
 def comparison_table(methods: dict[str, list[dict]], reference: str, metrics=TABLE_METRICS, alpha: float = 0.05,
-                     fmt: str = "markdown") -> str:
-    """``methods[name]`` is one summary dict per training seed (metric -> mean over episodes)."""
+                     fmt: str = "markdown", seed_counts: bool = True) -> str:
+    """``methods[name]`` is one summary dict per training seed (metric -> mean over episodes).
+    A cell is ``mean ± std`` over the seeds, or the mean alone for one seed (no spread to
+    show); ``seed_counts`` adds a column with each row's number of seeds."""
     if reference not in methods:
         raise ValueError(f"reference row {reference!r} is not among the methods {sorted(methods)}")
     if fmt not in ("markdown", "latex"):
@@ -50,23 +58,25 @@ def comparison_table(methods: dict[str, list[dict]], reference: str, metrics=TAB
     ref = methods[reference]
     rows = []
     for name, seeds in methods.items():
-        cells = []
+        cells = [str(len(seeds))] if seed_counts else []
         for k in metrics:
             v = _finite([s[k] for s in seeds])
-            cell = f"{v.mean():.2f} ± {v.std(ddof=1) if len(v) > 1 else 0.0:.2f}" if len(v) else "n/a"
+            cell = _seeds_cell(v)
             if name != reference and len(v) > 1:
                 _, p = welch(v, [s[k] for s in ref])
                 if p < alpha:
                     cell += "*" if fmt == "markdown" else "^{*}"
             cells.append(cell)
         rows.append((name, cells))
+    columns = (["seeds"] if seed_counts else []) + list(metrics)
     if fmt == "markdown":
-        lines = ["| method | " + " | ".join(metrics) + " |", "|---|" + "---|" * len(metrics)]
+        lines = ["| method | " + " | ".join(columns) + " |", "|---|" + "---|" * len(columns)]
         lines += [f"| {name} | " + " | ".join(cells) + " |" for name, cells in rows]
-        lines.append(f"\n(mean ± std over training seeds; * Welch's t-test against {reference}, p < {alpha})")
+        lines.append(f"\n(mean ± std over training seeds, the mean alone for one seed; * Welch's t-test against "
+                     f"{reference}, p < {alpha})")
         return "\n".join(lines)
-    lines = [r"\begin{tabular}{l" + "c" * len(metrics) + "}", r"\hline",
-             "Method & " + " & ".join(f"${k}$" for k in metrics) + r" \\", r"\hline"]
+    lines = [r"\begin{tabular}{l" + "c" * len(columns) + "}", r"\hline",
+             "Method & " + " & ".join("seeds" if c == "seeds" else f"${c}$" for c in columns) + r" \\", r"\hline"]
     for name, cells in rows:
         lines.append(name + " & " + " & ".join("$" + c.replace("±", r"\pm") + "$" for c in cells) + r" \\")
     lines += [r"\hline", r"\end{tabular}"]
