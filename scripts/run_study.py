@@ -5,7 +5,7 @@
     python scripts/run_study.py --dry-run           # the queue and where each run stands
 
 The jobs are exactly those of the sweep files (``sweeps/study.yaml``, ``study_stage2.yaml``,
-then the diagnosis rows ``study_stage2_dagger.yaml``, ``study_stage2_boxes.yaml`` and
+then the diagnosis rows ``study_stage2_boxes.yaml``, ``study_stage2_dagger.yaml`` and
 ``study_paper_frame.yaml``): each is run as ``train.py +sweep=NAME +exp=.. seed=..`` in its
 own directory under ``results/study/``. The queue goes seed by seed, so the first seed of every row is done before the second starts; a stage-2 job waits for its stage-1
 run and goes first once that is finished (it completes its seed's rows). Every job
@@ -38,7 +38,7 @@ sys.path.insert(0, str(ROOT))
 from sda.checkpoint import LOCK_FILE, finalize, newest_frames  # noqa: E402
 
 MAIN_SWEEPS = ("study", "study_stage2")  # interleaved seed by seed
-LATER_SWEEPS = ("study_stage2_dagger", "study_stage2_boxes", "study_paper_frame")  # diagnosis rows, after all of the main ones
+LATER_SWEEPS = ("study_stage2_boxes", "study_stage2_dagger", "study_paper_frame")  # boxes: the best stage 2 so far  # diagnosis rows, after all of the main ones
 
 
 @dataclasses.dataclass(frozen=True)

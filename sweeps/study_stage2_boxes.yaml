@@ -1,11 +1,13 @@
 # @package _global_
 # Stage 2 of the study, the DAgger-mix recipe (sweeps/study_stage2_dagger.yaml) with the
-# detector boxes in psi's history too (issue 11 diagnosis row, seed 0). Why, measured with
+# detector boxes in psi's history too (issue 11 diagnosis row, seeds 0-2). Why, measured with
 # `python -m sda.eval.latent` on traj20_robot seed 0 (README, Results): the stage-1 z is a
 # linear code of where the humanoid is (held-out R^2 1.00), stage 2's z_hat is not (R^2
 # about 0), and on the steps the humanoid is followed (in view) the frozen stage-1
 # perception features psi reads hold its position far worse than the raw boxes do. So psi
-# also reads each step's boxes (stage2.history_inputs).
+# also reads each step's boxes (stage2.history_inputs). Seed 0, 100 test episodes, paired
+# against the DAgger-mix row: F 0.18 vs 0.09 (p 0.004), CR 0.04 vs 0.13 (p 0.02), ES 0.24 vs
+# 0.14 (p 0.06), S 0.48 vs 0.40 (p 0.2); results/study/stage2_boxes_seed0.md.
 #   train:    python scripts/run_study.py  (after the main sweeps)  or  python train.py -m +sweep=study_stage2_boxes
 #   evaluate: python scripts/evaluate_study.py   (row "SDA S2, DAgger mix + relative + boxes")
 stage: 2
@@ -27,4 +29,4 @@ hydra:
     params:
       env: search
       +exp: traj20_robot
-      seed: 0
+      seed: 0,1,2
