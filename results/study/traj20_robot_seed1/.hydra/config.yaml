@@ -5,7 +5,7 @@ init_from: ''
 total_frames: 5120000
 checkpoint_every: 204800
 snapshot_every: 1024000
-resume: false
+resume: true
 seed: 1
 device: cpu
 threads: 1
@@ -114,6 +114,8 @@ stage2:
   batch_size: 512
   updates_per_batch: 8
   lr: 0.001
+  loss: mse
+  expert_share: 0.0
   heldout_steps: 128
 logger:
   backends:
