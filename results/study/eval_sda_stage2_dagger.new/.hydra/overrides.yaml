@@ -1,8 +1,0 @@
-- agent=stage2
-- checkpoints=[results/study/traj20_robot_stage2_dagger_seed1]
-- +env=search
-- env.split=test
-- episodes=100
-- num_envs=10
-- progress=false
-- threads=1
