@@ -70,18 +70,13 @@ def evaluated_runs(eval_dir: Path, episodes: int) -> list[str]:
     return sorted(held["per_run"]) if held["episodes"] == episodes else []
 
 
-def evaluate(eval_dir: Path, agent: str, runs: list[str], episodes: int, python: str, overrides=(),
-             keep: bool = True):
-    """Evaluate the runs ``eval_dir`` does not hold yet (every run unless ``keep``) into
-    a fresh directory beside it, add the kept runs' episodes and only then replace it, so
-    an interrupted evaluation never costs the previous one and a new seed costs only its
-    own episodes. With nothing new (a run was taken out of the row) every run is evaluated."""
-    kept = [run for run in evaluated_runs(eval_dir, episodes) if run in runs] if keep else []
-    new = [run for run in runs if run not in kept] or runs
-    kept = [run for run in kept if run not in new]
+def evaluate(eval_dir: Path, agent: str, runs: list[str], episodes: int, python: str, overrides=(), kept=()):
+    """Evaluate ``runs`` into a fresh directory beside ``eval_dir``, add the episodes of the
+    ``kept`` runs ``eval_dir`` already holds, and only then replace it, so an interrupted
+    evaluation never costs the previous one and a new seed costs only its own episodes."""
     fresh = eval_dir.with_name(eval_dir.name + ".new")
     shutil.rmtree(fresh, ignore_errors=True)  # a partial one from an interrupted call
-    subprocess.run([python, str(ROOT / "evaluate.py"), f"agent={agent}", f"checkpoints=[{','.join(new)}]",
+    subprocess.run([python, str(ROOT / "evaluate.py"), f"agent={agent}", f"checkpoints=[{','.join(runs)}]",
                     "+env=search", "env.split=test", f"episodes={episodes}", "num_envs=10", "progress=false",
                     f"hydra.run.dir={fresh}", *overrides], cwd=ROOT, check=True)
     if kept:
@@ -129,8 +124,10 @@ def study_table(jobs, out: Path, episodes: int = 100, redo: bool = False, python
         held = [] if redo else evaluated_runs(eval_dir, episodes)
         if held != sorted(done):
             new = [run for run in done if run not in held]
+            kept = [run for run in done if run in held] if new else []
+            new = new or done  # a run was taken out of the row: every run again
             print(f"{name}: evaluating {', '.join(new)} on {episodes} test episodes", flush=True)
-            evaluate(eval_dir, agent, done, episodes, python, overrides, keep=not redo)
+            evaluate(eval_dir, agent, new, episodes, python, overrides, kept)
         table[name] = eval_dir
     if REFERENCE not in table:
         return ""

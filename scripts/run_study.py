@@ -7,10 +7,11 @@
 The jobs are exactly those of the sweep files (``sweeps/study.yaml``, ``study_stage2.yaml``,
 then the diagnosis rows ``study_stage2_boxes.yaml``, ``study_stage2_dagger.yaml`` and
 ``study_paper_frame.yaml``): each is run as ``train.py +sweep=NAME +exp=.. seed=..`` in its
-own directory under ``results/study/``. The queue goes seed by seed, so the first seed of every row is done before the second starts; a stage-2 job waits for its stage-1
-run and goes first once that is finished (it completes its seed's rows). Every job
-resumes from its newest checkpoint, so the script can be stopped at any time (a
-session's end) and started again. A finished run is finalized (weights only,
+own directory under ``results/study/``. The queue goes seed by seed, so the first seed of
+every row is done before the second starts; a stage-2 job waits for its stage-1 run and
+goes first once that is finished (it completes its seed's rows). Every job resumes from
+its newest checkpoint, so the script can be stopped at any time (a session's end) and
+started again. A finished run is finalized (weights only,
 ``python -m sda.checkpoint finalize``). Two lanes of one thread each train about twice as
 fast as one of two threads on 2 cores (README, ``benchmarks/concurrent_jobs.py``).
 
@@ -38,7 +39,8 @@ sys.path.insert(0, str(ROOT))
 from sda.checkpoint import LOCK_FILE, finalize, newest_frames  # noqa: E402
 
 MAIN_SWEEPS = ("study", "study_stage2")  # interleaved seed by seed
-LATER_SWEEPS = ("study_stage2_boxes", "study_stage2_dagger", "study_paper_frame")  # boxes: the best stage 2 so far  # diagnosis rows, after all of the main ones
+# diagnosis rows, after all of the main ones; boxes first: the best stage 2 so far
+LATER_SWEEPS = ("study_stage2_boxes", "study_stage2_dagger", "study_paper_frame")
 
 
 @dataclasses.dataclass(frozen=True)
