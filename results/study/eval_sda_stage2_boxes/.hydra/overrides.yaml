@@ -1,5 +1,5 @@
 - agent=stage2
-- checkpoints=[results/study/traj20_robot_stage2_boxes_seed0]
+- checkpoints=[results/study/traj20_robot_stage2_boxes_seed1]
 - +env=search
 - env.split=test
 - episodes=100
