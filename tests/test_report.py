@@ -86,3 +86,10 @@ def test_the_paired_test_matches_episodes_and_drops_undefined_pairs(tmp_path, ca
         f.write("y,0.0," + ",".join(["0"] * 9) + "\n")
     with pytest.raises(ValueError, match="holds 2 runs"):
         read_episodes(tmp_path / "two")
+    # naming a run picks its episodes out of an evaluation of several (the study's, one per row)
+    assert read_episodes(tmp_path / "two", "y")[0]["S"] == 0.0
+    assert [e["S"] for e in read_episodes(tmp_path / "two", "x").values()] == [1.0, 0.0]
+    with pytest.raises(ValueError, match="holds no run 'z'"):
+        read_episodes(tmp_path / "two", "z")
+    paired_main([f"A={tmp_path / 'two'}", f"B={tmp_path / 'a'}", "--run-a", "x"])
+    assert "| S | 0.500 | 1.000 | -0.500 |" in capsys.readouterr().out

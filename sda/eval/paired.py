@@ -5,8 +5,12 @@ seeds and Welch's t-test over them (``sda.eval.report``).
 
     python -m sda.eval.paired "traj20_robot 1M=results/study/interim/A" "baseline 1M=results/study/interim/B"
 
-Episodes are matched by ``episode_id`` (each evaluation must hold one run); a metric that
-is undefined in an episode (FD when the humanoid was never found) drops that pair.
+    python -m sda.eval.paired "boxes=results/study/eval_sda_stage2_boxes" "dagger=results/study/eval_sda_stage2_dagger" \
+        --run-a results/study/traj20_robot_stage2_boxes_seed1 --run-b results/study/traj20_robot_stage2_dagger_seed1
+
+Episodes are matched by ``episode_id``. An evaluation of several runs (the study's, one
+per row) needs ``--run-a``/``--run-b`` to say which run's episodes to compare. A metric
+that is undefined in an episode (FD when the humanoid was never found) drops that pair.
 """
 
 from __future__ import annotations
@@ -24,13 +28,19 @@ from sda.eval.tables import TABLE_METRICS
 PAIRED_METRICS = (*TABLE_METRICS, "first_encounter_step")
 
 
-def read_episodes(folder: Path) -> dict[int, dict]:
-    """episode id -> its metrics, from an evaluation of one run."""
+def read_episodes(folder: Path, run: str | None = None) -> dict[int, dict]:
+    """episode id -> its metrics, from an evaluation of one run, or of ``run`` (the run
+    column's value, as the evaluation's ``checkpoints`` named it) among several."""
     with open(Path(folder) / "episodes.csv") as f:
         rows = list(csv.DictReader(f))
     runs = {r["run"] for r in rows}
-    if len(runs) != 1:
-        raise ValueError(f"{folder} holds {len(runs)} runs ({sorted(runs)}); a paired test compares one run each")
+    if run is not None:
+        if run not in runs:
+            raise ValueError(f"{folder} holds no run {run!r}; it holds {sorted(runs)}")
+        rows = [r for r in rows if r["run"] == run]
+    elif len(runs) != 1:
+        raise ValueError(f"{folder} holds {len(runs)} runs ({sorted(runs)}); name the one to compare "
+                         "(--run-a / --run-b)")
     return {int(float(r["episode_id"])): {k: float(r[k]) for k in PAIRED_METRICS} for r in rows}
 
 
@@ -73,9 +83,12 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("a", help="NAME=EVAL_DIR")
     parser.add_argument("b", help="NAME=EVAL_DIR, the same episodes")
+    parser.add_argument("--run-a", help="the run of A's evaluation to compare, if it holds several")
+    parser.add_argument("--run-b", help="the run of B's evaluation to compare, if it holds several")
     args = parser.parse_args(argv)
     (name_a, dir_a), (name_b, dir_b) = parse_row(args.a), parse_row(args.b)
-    print(paired_table(name_a, name_b, paired_rows(read_episodes(dir_a), read_episodes(dir_b))))
+    rows = paired_rows(read_episodes(dir_a, args.run_a), read_episodes(dir_b, args.run_b))
+    print(paired_table(name_a, name_b, rows))
 
 
 if __name__ == "__main__":
