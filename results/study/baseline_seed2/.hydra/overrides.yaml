@@ -1,0 +1,5 @@
+- +sweep=study
+- +exp=baseline
+- env=search
+- seed=2
+- threads=1
