@@ -13,6 +13,8 @@
 
 from __future__ import annotations
 
+import copy
+
 import contextlib
 import fcntl
 import logging
@@ -27,8 +29,10 @@ log = logging.getLogger(__name__)
 PREFIX = "ckpt_"
 REQUIRED_KEYS = ("model", "config", "frames")
 # Settings added after checkpoints were first written, with the value those older
-# checkpoints were trained with (their stored config lacks the key).
-LEGACY_DEFAULTS = {"transforms": {"traj_window": "current"}}
+# checkpoints were trained with (their stored config lacks the key). ``load_checkpoint``
+# fills them in, so every reader (resume, init_from, stage 2's stage-1 checkpoint,
+# evaluation) sees an old checkpoint alike.
+LEGACY_DEFAULTS = {"transforms": {"traj_window": "current"}, "stage2": {"history_inputs": ["perception"]}}
 LOCK_FILE = ".sda.lock"
 
 
@@ -144,7 +148,7 @@ def load_checkpoint(path) -> dict:
                          "give a ckpt_*.pt file written by train.py, or its run directory")
     for section, defaults in LEGACY_DEFAULTS.items():
         if section in state["config"]:
-            state["config"][section] = defaults | state["config"][section]
+            state["config"][section] = copy.deepcopy(defaults) | state["config"][section]
     return state
 
 
@@ -158,23 +162,19 @@ STRUCTURAL = {
 STAGE2_STRUCTURAL = {**STRUCTURAL, "stage2": ("history", "history_inputs", "width", "depth")}
 
 
-def config_differences(saved: dict, current: dict, structural: dict = STRUCTURAL, defaults: dict | None = None
-                       ) -> list[str]:
-    """'section.key: checkpoint X, config Y' for every structural setting that differs. A
-    setting the checkpoint predates counts as its value in ``defaults`` (today's default
-    config, ``TrainConfig().to_dict()``): a new setting's default is the old behaviour."""
+def config_differences(saved: dict, current: dict, structural: dict = STRUCTURAL) -> list[str]:
+    """'section.key: checkpoint X, config Y' for every structural setting that differs."""
     diffs = []
     for section, keys in structural.items():
-        old, new = {**(defaults or {}).get(section, {}), **saved.get(section, {})}, current.get(section, {})
+        old, new = saved.get(section, {}), current.get(section, {})
         for key in keys or sorted(set(old) | set(new)):
             if old.get(key) != new.get(key):
                 diffs.append(f"{section}.{key}: checkpoint {old.get(key)!r}, config {new.get(key)!r}")
     return diffs
 
 
-def check_compatible(saved: dict, current: dict, path, structural: dict = STRUCTURAL, defaults: dict | None = None
-                     ) -> None:
-    diffs = config_differences(saved, current, structural, defaults)
+def check_compatible(saved: dict, current: dict, path, structural: dict = STRUCTURAL) -> None:
+    diffs = config_differences(saved, current, structural)
     if diffs:
         raise ValueError(f"checkpoint {path} was trained with a different model: " + "; ".join(diffs))
 

@@ -133,6 +133,35 @@ def test_a_checkpoint_from_before_a_setting_resumes_as_its_default(tmp_path, sta
     assert again.frames == 512
 
 
+def test_every_reader_sees_a_setting_a_stage1_checkpoint_predates_as_its_legacy_value(tmp_path, stage1_run):
+    """A checkpoint from before ``transforms.traj_window`` was trained with the window
+    "current" (``LEGACY_DEFAULTS``): stage 2 on it and fine-tuning from it both read it so,
+    refuse the default "previous" and accept "current"."""
+    import dataclasses
+
+    from sda.checkpoint import Checkpoints
+    from sda.train.logs import RunLogger
+    from sda.train.stage1 import Stage1Trainer
+    from tests.stage_runs import config
+    checkpoints = Checkpoints(stage1_run / "checkpoints")
+    state = load_checkpoint(checkpoints.latest())
+    del state["config"]["transforms"]["traj_window"]  # as the code before the setting wrote it
+    checkpoints.save(state, 128)
+    current = dataclasses.replace(config().transforms, traj_window="current")
+
+    def fine_tune(**changes):
+        run = tmp_path / "fine_tune"
+        return Stage1Trainer(config(init_from=str(stage1_run), **changes), run, RunLogger(run, "f", ["csv"], progress=False))
+
+    refused = r"transforms.traj_window: checkpoint 'current', config 'previous'"
+    with pytest.raises(ValueError, match=refused):
+        stage2(tmp_path, stage1_run)
+    with pytest.raises(ValueError, match=refused):
+        fine_tune()
+    assert stage2(tmp_path, stage1_run, transforms=current).stage1 is not None
+    assert fine_tune(transforms=current).frames == 0
+
+
 def test_stage2_refuses_a_stage2_checkpoint_as_its_stage1(tmp_path, stage1_run):
     trainer = stage2(tmp_path, stage1_run, frames=128)
     trainer.train()

@@ -165,7 +165,7 @@ class SegmentedTrainer:
             raise FileNotFoundError(f"resume=true but there is no checkpoint under {self.checkpoints.folder}; "
                                     "start without resume=true, or point hydra.run.dir at the run to resume")
         path, state = found
-        check_compatible(state["config"], self.cfg.to_dict(), path, self.structural, TrainConfig().to_dict())
+        check_compatible(state["config"], self.cfg.to_dict(), path, self.structural)
         if state.get("finalized"):  # weights only: the run is over
             self.resume_finalized(path, int(state["frames"]))
             return

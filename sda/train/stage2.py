@@ -63,8 +63,7 @@ class Stage2Trainer(SegmentedTrainer):
         torch.manual_seed(cfg.seed)
         if cfg.init_from:  # fine-tuning a stage-2 run: its frozen policy and its adapter
             loaded = load_agent(cfg.init_from, "stage2", option="init_from")
-            check_compatible(loaded.config, cfg.to_dict(), loaded.checkpoint, STAGE2_STRUCTURAL,
-                             TrainConfig().to_dict())
+            check_compatible(loaded.config, cfg.to_dict(), loaded.checkpoint, STAGE2_STRUCTURAL)
         else:
             loaded = load_agent(cfg.stage1_checkpoint, "stage1", option="stage1_checkpoint")
             check_compatible(loaded.config, cfg.to_dict(), loaded.checkpoint, STRUCTURAL)
