@@ -28,7 +28,9 @@ from run_study import ROOT, study_queue  # noqa: E402
 
 from sda.checkpoint import frames_of  # noqa: E402
 from sda.eval.paired import paired_rows, paired_table, read_episodes  # noqa: E402
+from sda.eval.report import seed_summaries  # noqa: E402
 from sda.eval.runner import read_evaluation, summary_of, write_evaluation  # noqa: E402
+from sda.eval.tables import welch  # noqa: E402
 
 # table row -> (its eval directory, the runs' exp (run directory prefix), evaluated agent)
 ROWS = {
@@ -43,6 +45,10 @@ ROWS = {
     "no adaptation, paper frame": ("paper_frame_zero_z", "traj20", "stage1_zero_z"),
 }
 REFERENCE = "SDA S2"
+# The issue's bar, judged on S and SPS for every stage-2 row: stage 1 above the Baseline
+# (Welch p < GOAL_ALPHA), stage 2 recovering at least half of that gap, stage 2 above z = 0.
+GOAL_METRICS, GOAL_ALPHA, GOAL_SHARE = ("S", "SPS"), 0.05, 0.5
+STAGE1, BASELINE, ZERO_Z = "SDA S1 (GT traj)", "Baseline", "no adaptation"
 # --budget: the stage-1 rows evaluated at every snapshot, and the pairs tested episode by episode
 BUDGET_ROWS = {"SDA S1 (GT traj)": ("traj20_robot", "stage1"), "no adaptation": ("traj20_robot", "stage1_zero_z"),
                "Baseline": ("baseline", "stage1"), "Baseline+Proximity": ("proximity", "stage1")}
@@ -134,8 +140,41 @@ def study_table(jobs, out: Path, episodes: int = 100, redo: bool = False, python
     report = subprocess.run([python, "-m", "sda.eval.report", *(f"{n}={d}" for n, d in table.items()),
                              "--reference", REFERENCE, "--paper", "table1"], cwd=ROOT, check=True,
                             capture_output=True, text=True).stdout
+    report += "\n" + goals_table({name: seed_summaries(folder) for name, folder in table.items()}) + "\n"
     (out / "table.md").write_text(report)
     return report
+
+
+def goals_table(rows: dict[str, list[dict]]) -> str:
+    """The issue's three goals per stage-2 row and metric, from one summary per training
+    seed: stage 1 − Baseline (Welch p), the share of that gap stage 2 recovers, and stage
+    2 − z = 0 (Welch p); a goal is met at p < GOAL_ALPHA (share >= GOAL_SHARE). Needs
+    two seeds of a row for its test; fewer: "n/a"."""
+    def mean(name, metric):
+        return sum(s[metric] for s in rows[name]) / len(rows[name])
+
+    def test(a, b, metric):
+        if len(rows[a]) < 2 or len(rows[b]) < 2:
+            return mean(a, metric) - mean(b, metric), float("nan")
+        return mean(a, metric) - mean(b, metric), welch([s[metric] for s in rows[a]], [s[metric] for s in rows[b]])[1]
+
+    def verdict(diff, p):
+        return "n/a" if p != p else ("met" if diff > 0 and p < GOAL_ALPHA else "not met")
+
+    if not all(name in rows for name in (STAGE1, BASELINE, ZERO_Z)):
+        return "(the goals need the rows SDA S1, Baseline and no adaptation)"
+    lines = ["| stage-2 row | metric | S1 − Baseline (Welch p) | | S2's share of that gap | | S2 − z = 0 (Welch p) | |",
+             "|---|---|---|---|---|---|---|---|"]
+    for name in [n for n in rows if n.startswith(REFERENCE)]:
+        for metric in GOAL_METRICS:
+            gap, p_gap = test(STAGE1, BASELINE, metric)
+            share = (mean(name, metric) - mean(BASELINE, metric)) / gap if gap else float("nan")
+            lead, p_lead = test(name, ZERO_Z, metric)
+            lines.append(f"| {name} | {metric} | {gap:+.2f} (p {p_gap:.2g}) | {verdict(gap, p_gap)} | {share:.2f} | "
+                         f"{'met' if share >= GOAL_SHARE else 'not met'} | {lead:+.2f} (p {p_lead:.2g}) | "
+                         f"{verdict(lead, p_lead)} |")
+    return ("The issue's goals (Welch's t-test over training seeds, p < 0.05; share = (S2 − Baseline) / "
+            "(S1 − Baseline), goal >= 0.5):\n\n" + "\n".join(lines))
 
 
 

@@ -101,6 +101,26 @@ def test_a_lane_skips_a_run_another_process_trains(tmp_path):
     assert not study.in_use(tmp_path / "run") and study.Lanes([job], "python", 1, tmp_path).pick() == job
 
 
+def test_the_goals_table_judges_the_issue_bar_from_seed_summaries():
+    evaluate_study = load_script("evaluate_study")
+
+    def seeds(S, SPS):
+        return [{"S": a, "SPS": b} for a, b in zip(S, SPS)]
+
+    rows = {"SDA S1 (GT traj)": seeds([0.80, 0.70, 0.75], [0.30, 0.28, 0.32]),
+            "Baseline": seeds([0.50, 0.52, 0.48], [0.20, 0.18, 0.22]),
+            "no adaptation": seeds([0.10, 0.12, 0.11], [0.05, 0.04, 0.06]),
+            "SDA S2": seeds([0.65, 0.66, 0.64], [0.20, 0.21, 0.19]),  # S: 0.15 of a 0.25 gap; SPS: none of it
+            "SDA S2, one seed": seeds([0.9], [0.3])}
+    lines = {tuple(c.strip() for c in line.split("|")[1:3]): line for line in
+             evaluate_study.goals_table(rows).splitlines() if line.startswith("| SDA S2")}
+    # Welch by hand: S1 - Baseline t = 0.25 / sqrt(0.05²/3 + 0.02²/3) = 8.0 on 2.6 df; S2 - z = 0 t = 66 on 4 df
+    assert lines["SDA S2", "S"].endswith("| +0.25 (p 0.0064) | met | 0.60 | met | +0.54 (p 3.1e-07) | met |")
+    assert "| 0.00 | not met |" in lines["SDA S2", "SPS"]  # (0.20 - 0.20) / 0.10
+    assert lines["SDA S2, one seed", "S"].endswith("| +0.79 (p nan) | n/a |")  # one seed: no test
+    assert "Baseline" in evaluate_study.goals_table({"SDA S2": rows["SDA S2"]})  # names what is missing
+
+
 def test_evaluate_study_builds_the_table_from_finished_runs_and_keeps_evaluations(tmp_path, capsys):
     import dataclasses
 
@@ -125,7 +145,7 @@ def test_evaluate_study_builds_the_table_from_finished_runs_and_keeps_evaluation
     assert "Baseline+Proximity: left out, unfinished" in out and out.count("evaluating") == 4
     for row in ("Baseline", "SDA S1 (GT traj)", "no adaptation", "SDA S2"):
         assert row in table
-    assert (tmp_path / "table.md").read_text() == table
+    assert (tmp_path / "table.md").read_text() == table and "The issue's goals" in table
     summary = json.loads((tmp_path / "eval_sda_stage2" / "summary.json").read_text())
     assert summary["agent"] == "stage2" and summary["episodes"] == 2
     evaluate_study.study_table(jobs, tmp_path, episodes=2, overrides=quick)
