@@ -9,7 +9,8 @@ then the diagnosis rows ``study_stage2_boxes.yaml``, ``study_stage2_dagger.yaml`
 ``study_paper_frame.yaml``): each is run as ``train.py +sweep=NAME +exp=.. seed=..`` in its
 own directory under ``results/study/``. The queue goes seed by seed, so the first seed of
 every row is done before the second starts; a stage-2 job waits for its stage-1 run and
-goes first once that is finished (it completes its seed's rows). Every job resumes from
+goes first once that is finished (it completes its seed's rows). Every job of the main
+comparison goes before any diagnosis row's. Every job resumes from
 its newest checkpoint, so the script can be stopped at any time (a session's end) and
 started again. A finished run is finalized (weights only,
 ``python -m sda.checkpoint finalize``). Two lanes of one thread each train about twice as
@@ -125,8 +126,9 @@ class Lanes:
             left = [j for j in self.jobs if not j.done() and j.run_dir not in self.failed]
             if not left:
                 return False
-            # a ready stage-2 job first: it completes its seed's rows, and it is short
-            for job in sorted(left, key=lambda j: j.needs is None):
+            # the main comparison's jobs before the diagnosis rows', and among each a ready
+            # stage-2 job first: it completes its seed's rows, and it is short
+            for job in sorted(left, key=lambda j: (j.sweep in LATER_SWEEPS, j.needs is None)):
                 if self.ready(job):
                     self.taken.add(job.run_dir)
                     return job

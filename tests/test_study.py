@@ -75,6 +75,8 @@ def test_a_lane_waits_for_stage1_and_skips_finished_runs(tmp_path):
     assert lanes.pick() is None  # s2 is taken by a lane: wait
     other = study.Job("study", "baseline", 0, "search", tmp_path / "b", 64, None)
     assert study.Lanes([other, s1, s2], "python", 1, tmp_path).pick() == s2  # a ready stage 2 goes first
+    diagnosis = study.Job(study.LATER_SWEEPS[0], "traj20", 0, "search", tmp_path / "d", 64, tmp_path / "s1")
+    assert study.Lanes([diagnosis, other, s1], "python", 1, tmp_path).pick() == other  # the main rows first
     waiting = study.Lanes([s1_long, s2], "python", 1, tmp_path)
     assert waiting.pick() == s1_long  # not finished at 128 frames: resume it first
     assert waiting.pick() is None  # s2 needs s1_long done
