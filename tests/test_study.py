@@ -82,6 +82,19 @@ def test_a_lane_waits_for_stage1_and_skips_finished_runs(tmp_path):
     assert waiting.pick() is None  # s2 needs s1_long done
 
 
+def test_a_run_stopped_before_its_first_checkpoint_is_set_aside_and_started_again(tmp_path):
+    study = load_script("run_study")
+    job = study.Job("study", "traj20", 0, "search", tmp_path / "run", 64, None)
+    assert job.set_aside_a_start_without_checkpoint() is None  # nothing there yet
+    (tmp_path / "run" / "csv").mkdir(parents=True)
+    (tmp_path / "run" / "csv" / "frames.csv").write_text("2048,1000\n")  # what a killed start leaves
+    aside = job.set_aside_a_start_without_checkpoint()
+    assert aside.name.startswith("run.stale-") and (aside / "csv" / "frames.csv").read_text() == "2048,1000\n"
+    assert not job.run_dir.exists()
+    trainer(job.run_dir, frames=64).train()  # a run with a checkpoint is never moved
+    assert job.set_aside_a_start_without_checkpoint() is None and job.run_dir.is_dir()
+
+
 def test_snapshots_are_weights_only_and_kept_beside_the_rotating_checkpoints(tmp_path):
     t = trainer(tmp_path, frames=256, snapshot_every=128)
     t.train()
