@@ -112,26 +112,26 @@ def test_checkpoints_round_trip_and_resume_restores_everything(tmp_path):
     assert fresh.frames == 128 and fresh.optim.state_dict()["state"]
 
 
-def conv_weights(modules: torch.nn.Module) -> list[torch.Tensor]:
-    return [p for p in modules.parameters() if p.dim() == 4]
-
-
-def test_training_runs_the_cnn_channels_last_and_evaluation_loads_the_default_layout(tmp_path):
-    """The trainer keeps conv weights channels-last (the faster CPU backward), through a
-    resume too; an agent loaded for evaluation keeps the default layout, so evaluations
-    of a checkpoint stay bit-for-bit those of the code before this choice."""
-    from sda.models.loading import load_agent
-    t = trainer(tmp_path, frames=64)
-    t.train()
-    fresh = trainer(tmp_path, frames=64)
-    fresh.resume()
-    for module in (t.agent.modules, fresh.agent.modules):  # a 1-channel conv is both layouts at once
-        assert all(w.is_contiguous(memory_format=torch.channels_last) for w in conv_weights(module))
-        assert not all(w.is_contiguous() for w in conv_weights(module))
-    loaded = load_agent(tmp_path, "stage1").stage1.modules
-    assert conv_weights(loaded) and all(w.is_contiguous() for w in conv_weights(loaded))
-    for a, b in zip(conv_weights(loaded), conv_weights(t.agent.modules), strict=True):
-        torch.testing.assert_close(a, b, rtol=0, atol=0)
+def test_the_cnn_runs_channels_last_only_under_autograd():
+    """The faster CPU backward: under autograd the CNN's activations are channels-last;
+    without it (collection, evaluation) the output is bit-for-bit that of the default
+    layout, and the weights and their gradients stay contiguous (distributed sends)."""
+    from sda.models.encoders import PerceptionEncoder
+    torch.manual_seed(0)
+    encoder = PerceptionEncoder(cameras=1, height=24, width=32, channels=8, out_dim=16)
+    depth, bbox = torch.rand(6, 1, 24, 32), torch.rand(6, 1, 5)
+    layouts = []
+    encoder.cnn[2].register_forward_hook(lambda m, i, out: layouts.append(
+        out.is_contiguous(memory_format=torch.channels_last) and not out.is_contiguous()))
+    with torch.no_grad():
+        plain = encoder(depth, bbox)
+        conv, rest = encoder.cnn[0], encoder.cnn[1:]
+        reference = encoder.head(torch.cat([rest(conv._conv_forward(depth, conv.weight, conv.bias)),
+                                            bbox.flatten(1)], dim=-1))
+    encoder(depth, bbox).sum().backward()
+    assert layouts == [False, False, True]  # no grad (twice), then under autograd
+    assert torch.equal(plain, reference)  # the hook-free path, exactly
+    assert all(p.is_contiguous() and p.grad.is_contiguous() for p in encoder.parameters())
 
 
 def test_incompatible_or_broken_checkpoints_give_clear_errors(tmp_path):

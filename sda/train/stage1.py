@@ -63,11 +63,7 @@ class Stage1Trainer(SegmentedTrainer):
             start = load_agent(cfg.init_from, "stage1", option="init_from")
             check_compatible(start.config, cfg.to_dict(), start.checkpoint, STRUCTURAL)
             self.agent.modules.load_state_dict(start.stage1.modules.state_dict())
-        # Conv weights channels-last while training: oneDNN then runs the CNN in that layout
-        # and its backward pass (most of an update) is about 40 % faster on CPU. It changes
-        # only float rounding; agents loaded for evaluation keep the default layout, so
-        # evaluations stay bit-for-bit those of earlier code (README, training speed).
-        self.agent.modules.to(self.device, memory_format=torch.channels_last)
+        self.agent.modules.to(self.device)
         # The collector's policy also runs the critic's head on the "embed" the actor just
         # computed, so GAE reads the values of collection instead of re-running the trunk
         # over the batch twice (see next_values): the same weights, the same values.
