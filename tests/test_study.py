@@ -120,7 +120,7 @@ def test_the_goals_table_judges_the_issue_bar_from_seed_summaries():
     evaluate_study = load_script("evaluate_study")
 
     def seeds(S, SPS):
-        return [{"S": a, "SPS": b} for a, b in zip(S, SPS)]
+        return [{"S": a, "SPS": b, "F": a, "ES": b} for a, b in zip(S, SPS)]  # F, ES: the same numbers
 
     rows = {"SDA S1 (GT traj)": seeds([0.80, 0.70, 0.75], [0.30, 0.28, 0.32]),
             "Baseline": seeds([0.50, 0.52, 0.48], [0.20, 0.18, 0.22]),
