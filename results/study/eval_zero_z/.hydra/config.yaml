@@ -58,7 +58,7 @@ transforms:
   noise_seed: null
 agent: stage1_zero_z
 checkpoints:
-- results/study/traj20_robot_seed1
+- results/study/traj20_robot_seed2
 seeds:
 - 0
 episodes: 100

@@ -1,0 +1,5 @@
+- +sweep=study_stage2
+- +exp=traj20_robot
+- env=search
+- seed=2
+- threads=1
