@@ -142,8 +142,21 @@ def study_table(jobs, out: Path, episodes: int = 100, redo: bool = False, python
                              "--reference", REFERENCE, "--paper", "table1"], cwd=ROOT, check=True,
                             capture_output=True, text=True).stdout
     report += "\n" + goals_table({name: seed_summaries(folder) for name, folder in table.items()}) + "\n"
+    report += "\n" + seeds_table(table) + "\n"
     (out / "table.md").write_text(report)
     return report
+
+
+SEED_METRICS = ("S", "SPS", "F", "CR", "ES")
+
+
+def seeds_table(table: dict[str, Path]) -> str:
+    """Every training seed of every row on its own line (each row's ``per_run`` means)."""
+    lines = ["| row | run | " + " | ".join(SEED_METRICS) + " |", "|---|---|" + "---|" * len(SEED_METRICS)]
+    for name, folder in table.items():
+        for run, means in json.loads((folder / "summary.json").read_text())["per_run"].items():
+            lines.append(f"| {name} | {Path(run).name} | " + " | ".join(f"{means[k]:.2f}" for k in SEED_METRICS) + " |")
+    return "Each training seed (means over the test episodes):\n\n" + "\n".join(lines)
 
 
 def goals_table(rows: dict[str, list[dict]]) -> str:
