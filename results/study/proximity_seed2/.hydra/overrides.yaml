@@ -1,0 +1,5 @@
+- +sweep=study
+- +exp=proximity
+- env=search
+- seed=2
+- threads=1
