@@ -1,0 +1,5 @@
+- +sweep=study_stage2_boxes
+- +exp=traj20_robot
+- env=search
+- seed=2
+- threads=1
