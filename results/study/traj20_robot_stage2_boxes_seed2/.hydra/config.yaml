@@ -5,7 +5,7 @@ init_from: ''
 total_frames: 1024000
 checkpoint_every: 102400
 snapshot_every: 0
-resume: false
+resume: true
 seed: 2
 device: cpu
 threads: 1

@@ -121,10 +121,11 @@ hydra:
     - env=search
     - seed=2
     - threads=1
+    - resume=true
   job:
     name: train
     chdir: null
-    override_dirname: +exp=traj20_robot,+sweep=study_stage2_boxes,env=search,seed=2,threads=1
+    override_dirname: +exp=traj20_robot,+sweep=study_stage2_boxes,env=search,resume=true,seed=2,threads=1
     id: ???
     num: ???
     config_name: config
