@@ -28,7 +28,6 @@ from run_study import ROOT, study_queue  # noqa: E402
 
 from sda.checkpoint import frames_of  # noqa: E402
 from sda.eval.paired import paired_rows, paired_table, read_episodes  # noqa: E402
-from sda.eval.report import seed_summaries  # noqa: E402
 from sda.eval.runner import read_evaluation, summary_of, write_evaluation  # noqa: E402
 from sda.eval.tables import welch  # noqa: E402
 
@@ -141,8 +140,9 @@ def study_table(jobs, out: Path, episodes: int = 100, redo: bool = False, python
     report = subprocess.run([python, "-m", "sda.eval.report", *(f"{n}={d}" for n, d in table.items()),
                              "--reference", REFERENCE, "--paper", "table1"], cwd=ROOT, check=True,
                             capture_output=True, text=True).stdout
-    report += "\n" + goals_table({name: seed_summaries(folder) for name, folder in table.items()}) + "\n"
-    report += "\n" + seeds_table(table) + "\n"
+    per_run = {name: json.loads((folder / "summary.json").read_text())["per_run"] for name, folder in table.items()}
+    report += "\n" + goals_table({name: list(runs.values()) for name, runs in per_run.items()}) + "\n"
+    report += "\n" + seeds_table(per_run) + "\n"
     (out / "table.md").write_text(report)
     return report
 
@@ -150,11 +150,12 @@ def study_table(jobs, out: Path, episodes: int = 100, redo: bool = False, python
 SEED_METRICS = ("S", "SPS", "F", "CR", "ES")
 
 
-def seeds_table(table: dict[str, Path]) -> str:
-    """Every training seed of every row on its own line (each row's ``per_run`` means)."""
+def seeds_table(per_run: dict[str, dict[str, dict]]) -> str:
+    """Every training seed of every row on its own line (row -> its summary's ``per_run``:
+    run -> metric means)."""
     lines = ["| row | run | " + " | ".join(SEED_METRICS) + " |", "|---|---|" + "---|" * len(SEED_METRICS)]
-    for name, folder in table.items():
-        for run, means in json.loads((folder / "summary.json").read_text())["per_run"].items():
+    for name, runs in per_run.items():
+        for run, means in runs.items():
             lines.append(f"| {name} | {Path(run).name} | " + " | ".join(f"{means[k]:.2f}" for k in SEED_METRICS) + " |")
     return "Each training seed (means over the test episodes):\n\n" + "\n".join(lines)
 
@@ -179,9 +180,10 @@ def goals_table(rows: dict[str, list[dict]]) -> str:
         return "(the goals need the rows SDA S1, Baseline and no adaptation)"
     lines = ["| stage-2 row | metric | S1 − Baseline (Welch p) | | S2's share of that gap | | S2 − z = 0 (Welch p) | |",
              "|---|---|---|---|---|---|---|---|"]
+    gaps = {metric: test(STAGE1, BASELINE, metric) for metric in GOAL_METRICS}  # the same for every stage-2 row
     for name in [n for n in rows if n.startswith(REFERENCE)]:
         for metric in GOAL_METRICS:
-            gap, p_gap = test(STAGE1, BASELINE, metric)
+            gap, p_gap = gaps[metric]
             share = (mean(name, metric) - mean(BASELINE, metric)) / gap if gap else float("nan")
             lead, p_lead = test(name, ZERO_Z, metric)
             lines.append(f"| {name} | {metric} | {gap:+.2f} (p {p_gap:.2g}) | {verdict(gap, p_gap)} | {share:.2f} | "

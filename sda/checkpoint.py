@@ -13,9 +13,8 @@
 
 from __future__ import annotations
 
-import copy
-
 import contextlib
+import copy
 import fcntl
 import logging
 import os
