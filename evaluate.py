@@ -21,9 +21,9 @@ import hydra
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
-from sda.checkpoint import claim_run_dir
+from sda.checkpoint import claim_run_dir, log_files_checked
 from sda.config import apply_threads, eval_config, launcher_jobs, register_configs
-from sda.eval.runner import evaluate, record_videos, write_evaluation
+from sda.eval.runner import EVALUATION_FILES, evaluate, record_videos, write_evaluation
 from sda.eval.tables import metrics_table
 
 log = logging.getLogger(__name__)
@@ -36,7 +36,13 @@ def main(node: DictConfig) -> None:
     apply_threads(cfg.threads, launcher_jobs())
     out = Path(HydraConfig.get().runtime.output_dir)
     with claim_run_dir(out, resume=False, what="evaluation"):
-        write_outputs(cfg, out)
+        try:
+            with log_files_checked():
+                write_outputs(cfg, out)
+        except OSError:
+            for name in EVALUATION_FILES:  # all of an evaluation or none: the directory stays usable
+                (out / name).unlink(missing_ok=True)
+            raise
 
 
 def write_outputs(cfg, out: Path):

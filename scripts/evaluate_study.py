@@ -5,8 +5,13 @@ the paper's Table 1 beside it (written to ``results/study/table.md``).
 
     python scripts/evaluate_study.py              # evaluates what is new, keeps the rest
     python scripts/evaluate_study.py --redo       # evaluates every row again
-    python scripts/evaluate_study.py --episodes 20
+    python scripts/evaluate_study.py --episodes 20 env.max_steps=500   # a quick look, in outputs/
     python scripts/evaluate_study.py --budget     # seed 0 of each row at every snapshot, paired tests
+
+Only the study's own settings (100 episodes, no override that changes a number) write to
+the committed ``results/study``; any other call writes to ``outputs/study_eval/<settings>``
+(or ``--out DIR``). Each evaluation records its settings, and a call never replaces one
+made with other settings unless ``--replace`` says so.
 
 A row is evaluated over its finished training seeds into ``results/study/eval_ROW``:
 a seed that finished since is evaluated alone (one ``evaluate.py`` call) and its episodes
@@ -17,6 +22,7 @@ on the same episodes give the same numbers again). Unfinished runs are named and
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import shutil
 import subprocess
@@ -58,6 +64,49 @@ BUDGET_ROWS = {"SDA S1 (GT traj)": ("traj20_robot", "stage1"), "no adaptation": 
 BUDGET_PAIRS = (("SDA S1 (GT traj)", "Baseline"), ("SDA S1 (GT traj)", "no adaptation"))
 
 
+STUDY_EPISODES = 100
+COMMITTED = ROOT / "results" / "study"  # the study's runs and its committed evaluations
+NEUTRAL_KEYS = ("threads", "progress", "num_envs")  # evaluate.py overrides that change no number
+
+
+def settings_of(episodes: int, overrides=()) -> dict:
+    """What an evaluation's numbers depend on: the episode count and every override but
+    the ``NEUTRAL_KEYS`` (batched evaluation equals one env at a time: tests/test_eval.py)."""
+    kept = sorted(o for o in overrides if o.split("=", 1)[0].lstrip("+") not in NEUTRAL_KEYS)
+    return {"episodes": episodes, "overrides": kept}
+
+
+def default_out(episodes: int, overrides=()) -> Path:
+    """``results/study`` for the study's own settings, else a folder of ``outputs/`` named
+    after them: a quick look can never replace the committed evaluations."""
+    settings = settings_of(episodes, overrides)
+    if settings == settings_of(STUDY_EPISODES):
+        return COMMITTED
+    tag = f"episodes{episodes}"
+    if settings["overrides"]:
+        tag += "_" + hashlib.sha1(" ".join(settings["overrides"]).encode()).hexdigest()[:8]
+    return ROOT / "outputs" / "study_eval" / tag
+
+
+def held_settings(eval_dir: Path) -> dict | None:
+    """The settings of the evaluation ``eval_dir`` holds (None: none). Evaluations from
+    before settings were recorded were made with the study's (no override)."""
+    summary = eval_dir / "summary.json"
+    if not summary.is_file():
+        return None
+    held = json.loads(summary.read_text())
+    return held.get("settings") or settings_of(held["episodes"])
+
+
+def check_replaceable(eval_dir: Path, settings: dict, replace: bool) -> None:
+    """Refuse to replace an evaluation made with other settings, unless asked to."""
+    held = held_settings(eval_dir)
+    if held is not None and held != settings and not replace:
+        raise SystemExit(f"{eval_dir} holds an evaluation with {held['episodes']} episodes and overrides "
+                         f"{held['overrides']}, and this call asks for {settings['episodes']} and "
+                         f"{settings['overrides']}: evaluate elsewhere (--out DIR), or pass --replace to replace it")
+
+
 def shown(path: Path) -> str:
     """A run directory as evaluations record it: relative to the repository when inside it."""
     return str(path.relative_to(ROOT)) if path.is_relative_to(ROOT) else str(path)
@@ -69,14 +118,12 @@ def finished_runs(prefix: str, jobs) -> tuple[list[str], list[str]]:
     return [shown(j.run_dir) for j in mine if j.done()], [shown(j.run_dir) for j in mine if not j.done()]
 
 
-def evaluated_runs(eval_dir: Path, episodes: int) -> list[str]:
-    """The runs ``eval_dir`` holds evaluations of, on ``episodes`` episodes (none if it
-    holds another number of them, e.g. a quick look)."""
-    summary = eval_dir / "summary.json"
-    if not summary.is_file():
+def evaluated_runs(eval_dir: Path, settings: dict) -> list[str]:
+    """The runs ``eval_dir`` holds evaluations of, made with ``settings`` (none if it holds
+    an evaluation with other settings)."""
+    if held_settings(eval_dir) != settings:
         return []
-    held = json.loads(summary.read_text())
-    return sorted(held["per_run"]) if held["episodes"] == episodes else []
+    return sorted(json.loads((eval_dir / "summary.json").read_text())["per_run"])
 
 
 def sensor_overrides(run: str) -> list[str]:
@@ -99,14 +146,14 @@ def evaluate(eval_dir: Path, agent: str, runs: list[str], episodes: int, python:
     subprocess.run([python, str(ROOT / "evaluate.py"), f"agent={agent}", f"checkpoints=[{','.join(runs)}]",
                     "+env=search", "env.split=test", f"episodes={episodes}", "num_envs=10", "progress=false",
                     f"hydra.run.dir={fresh}", *sensor_overrides(runs[0]), *overrides], cwd=ROOT, check=True)
+    rows, summary = read_evaluation(fresh)
     if kept:
         old_rows, _ = read_evaluation(eval_dir)
-        new_rows, summary = read_evaluation(fresh)
-        rows = [r for r in old_rows if r["run"] in kept] + new_rows
-        write_evaluation(fresh, rows, summary_of(rows, summary["agent"], summary["split"], episodes,
-                                                 summary["transform_overrides"]))
+        rows = [r for r in old_rows if r["run"] in kept] + rows
+        summary = summary_of(rows, summary["agent"], summary["split"], episodes, summary["transform_overrides"])
         log = fresh / "evaluate.log"  # the kept runs' log first: where every number came from
         log.write_text((eval_dir / "evaluate.log").read_text() + log.read_text())
+    write_evaluation(fresh, rows, summary | {"settings": settings_of(episodes, overrides)})
     shutil.rmtree(eval_dir, ignore_errors=True)
     fresh.rename(eval_dir)
 
@@ -120,19 +167,26 @@ def main(argv=None):
                         "quick look (the evaluations then differ from the study's: use --redo afterwards)")
     parser.add_argument("--budget", action="store_true",
                         help="instead: every snapshot of each row's seed-0 run, and paired tests per budget")
+    parser.add_argument("--out", type=Path, help="where the evaluations and tables go (default: results/study "
+                        "for the study's settings, outputs/study_eval/<settings> for any other)")
+    parser.add_argument("--replace", action="store_true",
+                        help="replace evaluations in --out that were made with other settings")
     args = parser.parse_args(argv)
+    out = args.out or default_out(args.episodes, args.overrides)
+    print(f"evaluations and tables: {shown(out)}", flush=True)
     if args.budget:
-        print(budget_report(ROOT / "results" / "study", args.episodes, args.python, args.overrides))
+        print(budget_report(COMMITTED, out, args.episodes, args.python, args.overrides, replace=args.replace))
         return
-    report = study_table(study_queue(), ROOT / "results" / "study", args.episodes, args.redo, args.python,
-                         args.overrides)
+    report = study_table(study_queue(), out, args.episodes, args.redo, args.python, args.overrides, args.replace)
     print(report or f"no table yet: the reference row {REFERENCE!r} has no finished run")
 
 
-def study_table(jobs, out: Path, episodes: int = 100, redo: bool = False, python: str = sys.executable,
-                overrides=()) -> str:
+def study_table(jobs, out: Path, episodes: int = STUDY_EPISODES, redo: bool = False, python: str = sys.executable,
+                overrides=(), replace: bool = False) -> str:
     """Evaluate the rows' finished runs where needed; the table (also ``out/table.md``),
     or "" while the reference row has no finished run."""
+    settings = settings_of(episodes, overrides)
+    out.mkdir(parents=True, exist_ok=True)
     table = {}
     for name, (eval_name, prefix, agent) in ROWS.items():
         done, unfinished = finished_runs(prefix, jobs)
@@ -141,7 +195,8 @@ def study_table(jobs, out: Path, episodes: int = 100, redo: bool = False, python
         if not done:
             continue
         eval_dir = out / f"eval_{eval_name}"
-        held = [] if redo else evaluated_runs(eval_dir, episodes)
+        check_replaceable(eval_dir, settings, replace)
+        held = [] if redo else evaluated_runs(eval_dir, settings)
         if held != sorted(done):
             new = [run for run in done if run not in held]
             kept = [run for run in done if run in held] if new else []
@@ -208,17 +263,20 @@ def goals_table(rows: dict[str, list[dict]]) -> str:
 
 
 
-def budget_report(out: Path, episodes: int = 100, python: str = sys.executable, overrides=(), seed: int = 0) -> str:
-    """Does the gap grow with the training budget? Each row's run of ``seed`` evaluated at
-    every weights-only snapshot (``snapshot_every``) into ``out/budget/``, then per budget a
-    paired t-test over the same episodes for each of ``BUDGET_PAIRS`` (one training seed:
-    a diagnosis, not a claim); written to ``out/budget.md``."""
+def budget_report(runs: Path, out: Path, episodes: int = STUDY_EPISODES, python: str = sys.executable, overrides=(),
+                  seed: int = 0, replace: bool = False) -> str:
+    """Does the gap grow with the training budget? Each row's run of ``seed`` (under
+    ``runs``) evaluated at every weights-only snapshot (``snapshot_every``) into
+    ``out/budget/``, then per budget a paired t-test over the same episodes for each of
+    ``BUDGET_PAIRS`` (one training seed: a diagnosis, not a claim); written to ``out/budget.md``."""
+    settings = settings_of(episodes, overrides)
     evaluations: dict[int, dict[str, Path]] = {}
     for name, (prefix, agent) in BUDGET_ROWS.items():
-        for snapshot in sorted((out / f"{prefix}_seed{seed}" / "checkpoints" / "snapshots").glob("ckpt_*.pt")):
+        for snapshot in sorted((runs / f"{prefix}_seed{seed}" / "checkpoints" / "snapshots").glob("ckpt_*.pt")):
             frames = frames_of(snapshot)
             eval_dir = out / "budget" / f"{prefix}_seed{seed}_{frames}_{agent}"
-            if not (eval_dir / "summary.json").is_file():
+            check_replaceable(eval_dir, settings, replace)
+            if held_settings(eval_dir) != settings:
                 print(f"{name} at {frames:,} frames: evaluating on {episodes} test episodes", flush=True)
                 evaluate(eval_dir, agent, [shown(snapshot)], episodes, python, overrides)
             evaluations.setdefault(frames, {})[name] = eval_dir

@@ -37,7 +37,7 @@ from omegaconf import OmegaConf
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
-from sda.checkpoint import LOCK_FILE, finalize, newest_frames, outputs_of_a_run  # noqa: E402
+from sda.checkpoint import LOCK_FILE, finalize, newest_frames  # noqa: E402
 
 MAIN_SWEEPS = ("study", "study_stage2")  # interleaved seed by seed
 # diagnosis rows, after all of the main ones; boxes first: the best stage 2 so far; the
@@ -57,16 +57,6 @@ class Job:
 
     def done(self) -> bool:
         return newest_frames(self.run_dir) >= self.total_frames
-
-    def set_aside_a_start_without_checkpoint(self) -> Path | None:
-        """A run stopped before its first checkpoint leaves logs that a fresh start refuses
-        to overwrite (``claim_run_dir``) and nothing to resume: move them to
-        ``NAME.stale-<UTC time>`` (kept, not deleted) so the job can start again."""
-        if newest_frames(self.run_dir) or not outputs_of_a_run(self.run_dir):
-            return None
-        aside = self.run_dir.with_name(f"{self.run_dir.name}.stale-{time.strftime('%Y%m%dT%H%M%S', time.gmtime())}")
-        self.run_dir.rename(aside)
-        return aside
 
     def command(self, python: str, threads: int) -> list[str]:
         resume = ["resume=true"] if newest_frames(self.run_dir) else []
@@ -151,8 +141,6 @@ class Lanes:
                 time.sleep(60)
                 continue
             log_path = self.log_dir / f"lane{number}.log"
-            if aside := job.set_aside_a_start_without_checkpoint():
-                print(f"lane {number}: {job.run_dir.name} had logs but no checkpoint; moved them to {aside}", flush=True)
             print(f"lane {number}: {job.run_dir.name} from {newest_frames(job.run_dir)} frames (log {log_path})",
                   flush=True)
             with open(log_path, "a") as out:

@@ -19,6 +19,7 @@ import fcntl
 import logging
 import os
 import shutil
+import sys
 from pathlib import Path
 
 import torch
@@ -56,8 +57,7 @@ class Checkpoints:
             os.replace(tmp, path)
         except (OSError, RuntimeError) as err:
             tmp.unlink(missing_ok=True)
-            free = shutil.disk_usage(self.folder).free
-            raise OSError(f"could not write checkpoint {path} ({err}); {free / 2**20:.1f} MiB free on its disk; "
+            raise OSError(f"could not write checkpoint {path} ({err}); {free_mib(self.folder):.1f} MiB free on its disk; "
                           f"the last good checkpoint is {self.latest() or 'none'}") from err
         for old in self.all()[:-self.keep]:
             old.unlink()
@@ -85,18 +85,97 @@ class Checkpoints:
         return None
 
 
+def free_mib(folder: Path) -> float:
+    return shutil.disk_usage(folder).free / 2**20
+
+
+def write_files_atomically(files: dict[Path, str]) -> None:
+    """Write each text to its path as a whole or not at all: every file goes to a
+    temporary name first and is renamed only once all were written. On a failure (a full
+    disk) nothing of this call is left behind, and the error names the path and the
+    free space."""
+    written = []
+    try:
+        for path, text in files.items():
+            tmp = Path(path).with_name(Path(path).name + ".tmp")
+            written.append(tmp)
+            tmp.write_text(text)
+        for path in files:
+            os.replace(Path(path).with_name(Path(path).name + ".tmp"), path)
+    except OSError as err:
+        for tmp in written:
+            tmp.unlink(missing_ok=True)
+        failed = written[-1].with_suffix("") if written else next(iter(files))
+        raise OSError(err.errno, f"could not write {failed} ({err.strerror or err}); "
+                      f"{free_mib(Path(failed).parent):.1f} MiB free on its disk; nothing of it was kept") from err
+
+
+@contextlib.contextmanager
+def log_files_checked():
+    """Raise OSError (naming the file and the free space) after the block when a log file
+    of the root logger could not be written: ``logging`` only prints such errors and goes
+    on, which would end a run with exit code 0 and an empty log."""
+    handlers = [h for h in logging.getLogger().handlers if isinstance(h, logging.FileHandler)]
+    failures: list[tuple[str, BaseException | None]] = []
+    for handler in handlers:
+        handler.handleError = lambda record, h=handler: failures.append((h.baseFilename, sys.exc_info()[1]))
+    try:
+        yield
+        for handler in handlers:
+            handler.acquire()
+            try:
+                handler.flush()
+            except OSError as err:
+                failures.append((handler.baseFilename, err))
+            finally:
+                handler.release()
+    finally:
+        for handler in handlers:
+            del handler.handleError  # the class's own again
+    if failures:
+        path, err = failures[0]
+        raise OSError(getattr(err, "errno", None), f"could not write the log {path} ({err}); "
+                      f"{free_mib(Path(path).parent):.1f} MiB free on its disk")
+
+
 def outputs_of_a_run(folder: Path) -> list[Path]:
-    """What a run (training or evaluation) left in ``folder``: checkpoints, CSV logs,
-    evaluation files (Hydra's own ``.hydra`` and log file do not count)."""
+    """What a fresh start in ``folder`` would lose: checkpoints (``ckpt_*.pt``, snapshots
+    included) and a finished evaluation's non-empty files. CSV logs alone do not count:
+    without a checkpoint nothing can continue them (``stale_logs``); nor do Hydra's own
+    ``.hydra`` and log file, or the temporary file of a write that was killed."""
     folder = Path(folder)
-    found = [folder / name for name in ("checkpoints", "csv", "episodes.csv", "summary.json")
-             if (folder / name).exists()]
-    return [p for p in found if p.is_file() or any(p.iterdir())]
+    found = sorted((folder / "checkpoints").rglob(f"{PREFIX}*.pt")) if (folder / "checkpoints").is_dir() else []
+    found += [folder / name for name in ("episodes.csv", "summary.json")
+              if (folder / name).is_file() and (folder / name).stat().st_size > 0]
+    return found
+
+
+def set_aside_stale_logs(folder: Path) -> Path | None:
+    """A start that crashed before its first checkpoint left CSV logs that nothing can
+    resume: move them to ``csv.stale`` (replacing an older one) so a fresh start gets
+    clean curves and the crashed start's rows can still be read. The new location, or
+    None when there was nothing to move."""
+    logs = Path(folder) / "csv"
+    if not logs.is_dir() or outputs_of_a_run(folder):
+        return None
+    stale = logs.with_name("csv.stale")
+    shutil.rmtree(stale, ignore_errors=True)
+    logs.rename(stale)
+    log.warning("%s holds CSV logs but no checkpoint (an earlier start stopped before its first one): moved them "
+                "to %s and starting afresh", folder, stale)
+    return stale
+
+
+# How to go on from a directory that already holds outputs, per kind of run.
+CONTINUE_HINT = {"training run": "continue it with resume=true, or start in a fresh directory (hydra.run.dir=...)",
+                 "evaluation": "evaluate into a fresh directory (hydra.run.dir=...), or delete it to redo it"}
 
 
 @contextlib.contextmanager
 def claim_run_dir(folder, resume: bool, what: str = "run"):
-    """Hold ``folder`` for one process while it runs; refuse a fresh start over a run."""
+    """Hold ``folder`` for one process while it runs; refuse a fresh start over a run's
+    outputs (a directory without them, e.g. after a crash before the first checkpoint,
+    is always restartable)."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     with open(folder / LOCK_FILE, "a+") as lock:
@@ -108,9 +187,10 @@ def claim_run_dir(folder, resume: bool, what: str = "run"):
         if not resume:
             existing = outputs_of_a_run(folder)
             if existing:
+                hint = CONTINUE_HINT.get(what, CONTINUE_HINT["training run"])
                 raise FileExistsError(f"{folder} already holds the outputs of a {what} "
-                                      f"({', '.join(p.name for p in existing)}); continue it with resume=true, "
-                                      "or start in a fresh directory (hydra.run.dir=...)")
+                                      f"({', '.join(str(p.relative_to(folder)) for p in existing[:3])}); {hint}")
+            set_aside_stale_logs(folder)
         try:
             yield folder
         finally:

@@ -16,6 +16,7 @@ import dataclasses
 import logging
 import math
 import os
+import time
 from dataclasses import dataclass, field
 
 from hydra.core.config_store import ConfigStore
@@ -80,6 +81,12 @@ class PPOConfig(CheckedConfig):
             self.require(getattr(self, key) > 0, key, "must be > 0")
         for key in ("entropy_coef", "critic_coef"):
             self.require(getattr(self, key) >= 0, key, "must be >= 0")
+        # Upper bounds far above any published setting: past them PPO's loss overflows
+        # into NaN a few batches in, which would name no key.
+        self.require(self.lr <= 1, "lr", "must be <= 1 (Adam's step size; PPO uses about 1e-4 to 1e-3)")
+        for key, most in (("entropy_coef", 1.0), ("critic_coef", 100.0), ("reward_scale", 1e3),
+                          ("max_grad_norm", 1e6)):
+            self.require(getattr(self, key) <= most, key, f"must be <= {most:g}")
 
 
 @dataclass
@@ -96,14 +103,21 @@ class LoggerConfig(CheckedConfig):
         self.require(self.wandb_mode in WANDB_MODES, "wandb_mode", f"one of {WANDB_MODES}")
 
 
+DEVICE_KINDS = ("cpu", "cuda")  # what the networks are tested on; the simulation is on the CPU either way
+
+
 def check_device(device: str) -> None:
-    """A clear error for a device torch does not know or this machine does not have."""
+    """A clear error, before anything is written, for a device torch does not know, one
+    SDA does not support (``mps``, ``xpu``, ...: untested, and some of their kernels
+    are missing) or one this machine does not have."""
     import torch
 
     try:
         kind = torch.device(device).type
     except (RuntimeError, ValueError):
         raise ValueError(f"device={device!r} is invalid: 'cpu', 'cuda' or 'cuda:N'") from None
+    if kind not in DEVICE_KINDS:
+        raise ValueError(f"device={device!r} is not supported: SDA runs its networks on 'cpu' or 'cuda[:N]'")
     if kind == "cuda" and not torch.cuda.is_available():
         raise ValueError(f"device={device!r} but this machine has no CUDA GPU that torch can use "
                          "(torch.cuda.is_available() is False); use device=cpu")
@@ -210,15 +224,38 @@ class EvalConfig(CheckedConfig):
         self.require(all(v >= 0 for v in self.videos), "videos", "non-negative episode ids")
 
 
+def busy_cores(seconds: float = 0.25) -> float:
+    """How many cores other processes keep busy, from ``/proc/stat`` over ``seconds``
+    (0 where it cannot be read: not Linux)."""
+    def sample():
+        with open("/proc/stat") as f:
+            ticks = [int(v) for v in f.readline().split()[1:9]]
+        return sum(ticks), ticks[3] + ticks[4]  # all, idle + iowait
+
+    try:
+        (total0, idle0), _, (total1, idle1) = sample(), time.sleep(seconds), sample()
+    except (OSError, ValueError, IndexError):
+        return 0.0
+    return (os.cpu_count() or 1) * (1 - (idle1 - idle0) / (total1 - total0)) if total1 > total0 else 0.0
+
+
 def apply_threads(threads: int, jobs: int = 1) -> int:
     """Set this process's torch and numba threads: ``threads``, or for 0 the machine's cores
-    divided by the ``jobs`` running beside each other (a Hydra launcher's ``n_jobs``), at
-    least 1. Two jobs that each take every core slow each other down many times over
-    (their thread pools spin against each other), not two times. Returns the count set."""
+    divided by the ``jobs`` running beside each other (a Hydra launcher's ``n_jobs``), and
+    no more than the cores other processes leave idle, at least 1. Two jobs that each take
+    every core slow each other down many times over (their thread pools spin against each
+    other), not two times. Returns the count set."""
     import numba
     import torch
 
     n = threads or max((os.cpu_count() or 1) // max(jobs, 1), 1)
+    if not threads:
+        idle = (os.cpu_count() or 1) - busy_cores()
+        if idle < n - 0.5:
+            log.warning("%.1f of %d cores are busy with other processes: using %d thread(s) instead of %d "
+                        "(threads=N sets the count)", (os.cpu_count() or 1) - idle, os.cpu_count() or 1,
+                        max(round(idle), 1), n)
+            n = max(round(idle), 1)
     numba.set_num_threads(min(n, numba.config.NUMBA_NUM_THREADS))  # first: it resets OpenMP's count
     torch.set_num_threads(n)
     return n

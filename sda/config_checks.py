@@ -2,7 +2,9 @@
 
 A config section subclasses ``CheckedConfig``: on construction (directly, through
 ``dataclasses.replace`` or through Hydra's ``OmegaConf.to_object``) every field is checked
-against its declared type, then the section's own ``validate()`` checks ranges. Errors
+against its declared type (a float must be finite: inf or nan in a config is always a
+typo or an overflow, and would only surface later as a NaN loss), then the section's own
+``validate()`` checks ranges. Errors
 name the key as a command-line override spells it (``env.n_humans=5 is invalid: ...``),
 so a user can fix the line they typed.
 """
@@ -10,6 +12,7 @@ so a user can fix the line they typed.
 from __future__ import annotations
 
 import dataclasses
+import math
 import numbers
 import types
 import typing
@@ -56,6 +59,7 @@ def check_type(cfg: CheckedConfig, name: str, kind) -> None:
         if value is None:
             return
         origin = typing.get_origin(kind)
+    item = None
     if origin is list:
         (item,) = typing.get_args(kind)
         if isinstance(value, tuple):
@@ -67,6 +71,9 @@ def check_type(cfg: CheckedConfig, name: str, kind) -> None:
         ok, what = _is(value, kind), kind.__name__
     if not ok:
         raise TypeError(f"{cfg.key(name)}={value!r} has the wrong type: expected {what}, got {type(value).__name__}")
+    floats = value if origin is list and item is float else [value] if kind is float else []
+    if not all(math.isfinite(v) for v in floats):
+        raise ValueError(f"{cfg.key(name)}={value!r} is invalid: must be finite (not inf or nan)")
     if kind is float and not isinstance(value, float):
         object.__setattr__(cfg, name, float(value))
     if kind is int and not isinstance(value, int):

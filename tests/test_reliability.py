@@ -1,6 +1,9 @@
 """Nothing saved is lost, and every bad input is named (run directories, full disks, junk
 checkpoints, ids, seeds and types)."""
 
+import json
+import re
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -10,6 +13,7 @@ import sda  # noqa: F401  (registers the gymnasium id)
 import sda.checkpoint as ckpt
 from sda.checkpoint import Checkpoints, claim_run_dir, load_checkpoint
 from sda.config import EvalConfig
+from sda.eval.tables import TABLE_METRICS
 from sda.envs import make_torchrl_env
 from sda.sim.config import make_config
 from sda.sim.simulator import SocialNavSim
@@ -17,15 +21,41 @@ from sda.sim.simulator import SocialNavSim
 
 # ------------------------------------------------------------------ run directories
 def test_a_fresh_start_over_an_existing_run_refuses_and_resume_is_allowed(tmp_path):
-    (tmp_path / "csv").mkdir()
-    (tmp_path / "csv" / "loss.csv").write_text("64,1.0\n")
+    Checkpoints(tmp_path / "checkpoints").save({"model": {}, "config": {}, "frames": 64}, 64)
     with pytest.raises(FileExistsError, match="continue it with resume=true, or start in a fresh directory"):
-        with claim_run_dir(tmp_path, resume=False):
+        with claim_run_dir(tmp_path, resume=False, what="training run"):
             pass
     with claim_run_dir(tmp_path, resume=True):
         pass
     (tmp_path / ".hydra").mkdir()
     with claim_run_dir(tmp_path / "fresh", resume=False):  # Hydra's own files do not count
+        pass
+
+
+@pytest.mark.parametrize("left", ["csv logs", "a killed first write"])
+def test_a_start_that_crashed_before_its_first_checkpoint_can_be_started_again(tmp_path, left):
+    """What ``algo.lr=inf`` or a SIGKILL during the first write left: no checkpoint, so
+    nothing to resume, and a fresh start must not be refused either."""
+    (tmp_path / "csv" / "scalars").mkdir(parents=True)
+    (tmp_path / "csv" / "scalars" / "loss.csv").write_text("64,1.0\n")
+    if left == "a killed first write":
+        (tmp_path / "checkpoints").mkdir()
+        (tmp_path / "checkpoints" / "ckpt_000000000064.tmp").write_bytes(b"half")
+    with claim_run_dir(tmp_path, resume=False, what="training run"):
+        pass
+    assert not (tmp_path / "csv").exists()  # a fresh curve ...
+    assert (tmp_path / "csv.stale" / "scalars" / "loss.csv").read_text() == "64,1.0\n"  # ... the old one kept
+
+
+def test_resume_without_a_checkpoint_advises_the_fresh_start_that_works(tmp_path):
+    from tests.stage_runs import config
+    from sda.train.logs import RunLogger
+    from sda.train.stage1 import Stage1Trainer
+    (tmp_path / "csv").mkdir()
+    trainer = Stage1Trainer(config(), tmp_path, RunLogger(tmp_path, "t", ["csv"], progress=False))
+    with pytest.raises(FileNotFoundError, match="start without resume=true"):
+        trainer.resume()
+    with claim_run_dir(tmp_path, resume=False, what="training run"):  # ... which is then allowed
         pass
 
 
@@ -38,11 +68,15 @@ def test_a_second_process_on_a_running_directory_refuses_at_once(tmp_path):
         pass
 
 
-def test_an_evaluation_directory_with_results_refuses(tmp_path):
+def test_an_evaluation_directory_with_results_refuses_without_advising_resume(tmp_path):
     (tmp_path / "episodes.csv").write_text("S\n1.0\n")
-    with pytest.raises(FileExistsError, match="episodes.csv"):
+    with pytest.raises(FileExistsError, match="episodes.csv.*evaluate into a fresh directory") as err:
         with claim_run_dir(tmp_path, resume=False, what="evaluation"):
             pass
+    assert "resume" not in str(err.value)  # evaluate.py has no resume
+    (tmp_path / "episodes.csv").write_text("")  # a 0-byte file a full disk left blocks nothing
+    with claim_run_dir(tmp_path, resume=False, what="evaluation"):
+        pass
 
 
 # ------------------------------------------------------------------ checkpoints
@@ -97,7 +131,7 @@ def test_episode_ids_and_seeds_must_be_non_negative_integers():
     with pytest.raises(ValueError, match="seeds must be non-negative integers"):
         sim.seed(-1)
     env = gym.make("sda/SocialNav-v0")
-    with pytest.raises(ValueError, match="episode ids must be non-negative integers"):
+    with pytest.raises(ValueError, match="reset option episode_id must be non-negative integers"):
         env.reset(options={"episode_id": -1})
     _, info = env.reset(options={"episode_id": 3.0})
     assert info["episode_id"] == 3
@@ -151,3 +185,169 @@ def test_a_device_this_machine_lacks_is_named():
     if not torch.cuda.is_available():
         with pytest.raises(ValueError, match="no CUDA GPU"):
             TrainConfig(device="cuda")
+
+
+# ------------------------------------------------------------------ bad values, named
+@pytest.mark.parametrize("section, key, value, message", [
+    ("algo", "lr", float("inf"), "must be finite"),
+    ("algo", "max_grad_norm", float("inf"), "must be finite"),
+    ("algo", "entropy_coef", 1e30, "must be <= 1"),
+    ("algo", "lr", 10.0, "must be <= 1"),
+    ("env", "human_speed", float("inf"), "must be finite"),
+    ("env", "scene_width", [8.0, float("nan")], "must be finite"),
+    ("model", "proximity_coef", float("nan"), "must be finite"),
+])
+def test_non_finite_and_absurd_floats_are_refused_naming_the_key(section, key, value, message):
+    import dataclasses
+
+    from sda.config import TrainConfig
+    cfg = TrainConfig()
+    with pytest.raises(ValueError, match=rf"{section}\.{key}=.* is invalid: {message}"):
+        dataclasses.replace(cfg, **{section: dataclasses.replace(getattr(cfg, section), **{key: value})})
+
+
+def test_a_device_sda_does_not_support_is_refused_before_anything_is_written():
+    from sda.config import TrainConfig
+    for device in ("mps", "xpu:0", "meta"):
+        with pytest.raises(ValueError, match=f"device='{device}' is not supported: SDA runs its networks on"):
+            TrainConfig(device=device)
+
+
+@pytest.mark.parametrize("episode_id", [2**64 - 1, 2**63, float("nan"), float("inf"), [1, 2]])
+def test_a_bad_episode_id_reset_option_is_named(episode_id):
+    env = gym.make("sda/SocialNav-v0")
+    with pytest.raises(ValueError, match="episode_id"):
+        env.reset(options={"episode_id": episode_id})
+    sim = SocialNavSim(make_config(), num_envs=1)
+    if np.ndim(episode_id) == 0:
+        with pytest.raises(ValueError, match="episode ids must be non-negative integers below 2\\*\\*63"):
+            sim.reset(episode_ids=[episode_id])
+
+
+def _checkpoint_with(tmp_path, stage1_run, change):
+    state = load_checkpoint(ckpt.resolve_checkpoint(stage1_run))
+    change(state)
+    path = tmp_path / "edited.pt"
+    torch.save(state, path)
+    return path
+
+
+def test_a_checkpoint_with_a_malformed_config_newer_keys_or_no_weights_says_so(tmp_path, stage1_run):
+    from sda.models.loading import load_agent
+    cases = {
+        "malformed config: its 'env' section is a str": lambda s: s["config"].update(env="junk"),
+        "malformed config: its 'model' section is missing": lambda s: s["config"].pop("model"),
+        r"this version of SDA .* does not know: model\.from_the_future; .*newer version":
+            lambda s: s["config"]["model"].update(from_the_future=1),
+        "holds no model weights": lambda s: s.update(model={}),
+        "weights of another network": lambda s: s["model"].pop(next(iter(s["model"]))),
+    }
+    for message, change in cases.items():
+        with pytest.raises(ValueError, match=message):
+            load_agent(_checkpoint_with(tmp_path, stage1_run, change), "stage1", sim=make_config())
+
+
+def test_resuming_a_stage_2_directory_as_stage_1_names_the_stage(tmp_path, stage1_run):
+    from tests.stage_runs import config, stage2
+    from sda.train.logs import RunLogger
+    from sda.train.stage1 import Stage1Trainer
+    stage2(tmp_path, stage1_run, frames=64).train()
+    run = tmp_path / "stage2"
+    trainer = Stage1Trainer(config(), run, RunLogger(run, "again", ["csv"], progress=False))
+    with pytest.raises(ValueError, match="resume=true with stage=1, but .* holds a stage-2 run"):
+        trainer.resume()
+
+
+# ------------------------------------------------------------------ reports
+def _summary(folder, episodes=2, split="test"):
+    folder.mkdir(parents=True)
+    (folder / "summary.json").write_text(json.dumps({"agent": "random", "split": split, "episodes": episodes,
+                                                     "per_run": {"0": {k: 0.5 for k in TABLE_METRICS}}}))
+    return folder
+
+
+def test_the_report_names_a_corrupt_summary_a_repeated_row_and_rows_of_other_episodes(tmp_path, capsys):
+    from sda.eval.report import main
+    good, other = _summary(tmp_path / "a"), _summary(tmp_path / "b", episodes=100)
+    (tmp_path / "empty").mkdir()
+    (tmp_path / "empty" / "summary.json").write_text("")
+    for argv, message in ((["A=" + str(tmp_path / "empty")], f"{tmp_path / 'empty' / 'summary.json'} is not valid JSON"),
+                          ([f"A={good}", f"A={good}"], "row name 'A' is given twice"),
+                          ([f"A={good}", f"B={other}"], "rows were evaluated on different episodes.*A: split test, "
+                                                        "2 episodes; B: split test, 100 episodes")):
+        with pytest.raises(SystemExit) as exit_:
+            main([*argv, "--reference", "A"])
+        assert exit_.value.code == 2
+        assert re.search(message, capsys.readouterr().err)
+
+
+# ------------------------------------------------------------------ full disks, quiet waste
+def test_an_evaluation_onto_a_full_disk_names_the_path_and_leaves_nothing(tmp_path, monkeypatch):
+    import errno
+    from pathlib import Path
+
+    from sda.eval.runner import write_evaluation
+    real = Path.write_text
+
+    def full(self, text, *args, **kwargs):
+        if self.name.startswith("summary.json"):
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real(self, text, *args, **kwargs)
+
+    monkeypatch.setattr(Path, "write_text", full)
+    with pytest.raises(OSError, match=r"could not write .*summary.json \(No space left on device\); .* MiB free"):
+        write_evaluation(tmp_path, [{"run": "0", "S": 1.0}], {"agent": "random"})
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_log_that_cannot_be_written_fails_the_run(tmp_path):
+    import logging
+
+    from sda.checkpoint import log_files_checked
+
+    class FullDisk(logging.FileHandler):
+        def emit(self, record):
+            try:
+                raise OSError(28, "No space left on device")
+            except OSError:
+                self.handleError(record)
+
+    handler = FullDisk(tmp_path / "evaluate.log")
+    logging.getLogger().addHandler(handler)
+    try:
+        with pytest.raises(OSError, match=r"could not write the log .*evaluate.log.*MiB free"):
+            with log_files_checked():
+                logging.getLogger("sda").warning("a line")
+        with log_files_checked():  # the handler is itself again afterwards
+            pass
+    finally:
+        logging.getLogger().removeHandler(handler)
+        handler.close()
+
+
+def test_an_evaluation_builds_no_more_envs_than_episodes(caplog, monkeypatch):
+    from sda.eval import runner
+    built = []
+    real = runner.AGENTS["random"]
+    monkeypatch.setitem(runner.AGENTS, "random", lambda run, cfg: (built.append(cfg.num_envs), real(run, cfg))[1])
+    rows, _ = runner.evaluate(EvalConfig(agent="random", episodes=2, num_envs=1000, progress=False,
+                                         env=make_config(split="test", max_steps=10)))
+    assert built == [2] and len(rows) == 2 and "num_envs=1000 is more than the 2 episodes" in caplog.text
+
+
+def test_automatic_threads_leave_the_cores_other_processes_keep_busy():
+    import os
+    import subprocess
+    import sys
+    import time
+
+    from sda.config import apply_threads, busy_cores
+    before = torch.get_num_threads()
+    spinner = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+    try:
+        time.sleep(0.5)
+        assert busy_cores() > 0.5
+        assert apply_threads(0) <= max((os.cpu_count() or 1) - 1, 1)
+    finally:
+        spinner.kill()
+        torch.set_num_threads(before)

@@ -12,7 +12,8 @@ from sda.models.loading import load_agent
 def evaluation(folder, agent, per_seed):
     folder.mkdir(parents=True)
     per_run = {f"run{i}": values for i, values in enumerate(per_seed)}
-    (folder / "summary.json").write_text(json.dumps({"agent": agent, "per_run": per_run}))
+    (folder / "summary.json").write_text(json.dumps({"agent": agent, "split": "test", "episodes": 10,
+                                                     "per_run": per_run}))
     return folder
 
 

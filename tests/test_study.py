@@ -83,19 +83,6 @@ def test_a_lane_waits_for_stage1_and_skips_finished_runs(tmp_path):
     assert waiting.pick() is None  # s2 needs s1_long done
 
 
-def test_a_run_stopped_before_its_first_checkpoint_is_set_aside_and_started_again(tmp_path):
-    study = load_script("run_study")
-    job = study.Job("study", "traj20", 0, "search", tmp_path / "run", 64, None)
-    assert job.set_aside_a_start_without_checkpoint() is None  # nothing there yet
-    (tmp_path / "run" / "csv").mkdir(parents=True)
-    (tmp_path / "run" / "csv" / "frames.csv").write_text("2048,1000\n")  # what a killed start leaves
-    aside = job.set_aside_a_start_without_checkpoint()
-    assert aside.name.startswith("run.stale-") and (aside / "csv" / "frames.csv").read_text() == "2048,1000\n"
-    assert not job.run_dir.exists()
-    trainer(job.run_dir, frames=64).train()  # a run with a checkpoint is never moved
-    assert job.set_aside_a_start_without_checkpoint() is None and job.run_dir.is_dir()
-
-
 def test_snapshots_are_weights_only_and_kept_beside_the_rotating_checkpoints(tmp_path):
     t = trainer(tmp_path, frames=256, snapshot_every=128)
     t.train()
@@ -169,6 +156,11 @@ def test_evaluate_study_builds_the_table_from_finished_runs_and_keeps_evaluation
     assert summary["agent"] == "stage2" and summary["episodes"] == 2
     evaluate_study.study_table(jobs, tmp_path, episodes=2, overrides=quick)
     assert "evaluating" not in capsys.readouterr().out  # nothing new: the evaluations are kept
+    kept = {p: p.read_bytes() for p in tmp_path.glob("eval_*/*") if p.is_file()}
+    for other in ({"episodes": 1, "overrides": quick}, {"episodes": 2, "overrides": ["env.max_steps=20"]}):
+        with pytest.raises(SystemExit, match="holds an evaluation with 2 episodes .* pass --replace to replace it"):
+            evaluate_study.study_table(jobs, tmp_path, **other)  # other settings never replace these ...
+    assert {p: p.read_bytes() for p in tmp_path.glob("eval_*/*") if p.is_file()} == kept  # ... nor touch a file
 
     # a second seed finishes: only it is evaluated, its episodes added to the kept ones
     Stage1Trainer(config(snapshot_every=64, seed=1), tmp_path / "traj20_robot_seed1",
@@ -187,10 +179,23 @@ def test_evaluate_study_builds_the_table_from_finished_runs_and_keeps_evaluation
     distances = [run["TD"] for run in merged["per_run"].values()]  # the seeds' robots walk apart
     assert merged["std"]["TD"] == pytest.approx(np.std(distances, ddof=1)) and merged["std"]["TD"] > 0
     assert f"{np.mean(distances):.2f} ± {np.std(distances, ddof=1):.2f}" in table.split("SDA S1 (GT traj) |")[1]
-    budget = evaluate_study.budget_report(tmp_path, episodes=2, overrides=quick)
+    budget = evaluate_study.budget_report(tmp_path, tmp_path, episodes=2, overrides=quick)
     assert "### SDA S1 (GT traj) vs Baseline, 64 frames (seed 0)" in budget
     assert "### SDA S1 (GT traj) vs no adaptation, 64 frames (seed 0)" in budget and "| S |" in budget
     assert (tmp_path / "budget" / "traj20_robot_seed0_64_stage1_zero_z" / "episodes.csv").is_file()
+
+
+def test_only_the_study_settings_write_to_the_committed_results():
+    evaluate_study = load_script("evaluate_study")
+    committed = evaluate_study.COMMITTED
+    assert evaluate_study.default_out(100) == committed
+    assert evaluate_study.default_out(100, ["threads=1", "num_envs=20", "progress=false"]) == committed
+    quick = evaluate_study.default_out(1, ["env.max_steps=20", "threads=1"])
+    assert quick.is_relative_to(evaluate_study.ROOT / "outputs") and quick.name.startswith("episodes1_")
+    assert evaluate_study.default_out(100, ["env.max_steps=20"]) != committed  # an override that changes numbers
+    assert evaluate_study.default_out(1, ["env.max_steps=20"]) != evaluate_study.default_out(1, ["env.max_steps=30"])
+    for folder in committed.glob("eval_*"):  # every committed evaluation is recorded as the study's settings
+        assert evaluate_study.held_settings(folder) == evaluate_study.settings_of(100), folder
 
 
 def test_a_row_is_evaluated_with_the_sensors_its_runs_were_trained_with(tmp_path):

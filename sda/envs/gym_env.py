@@ -13,7 +13,7 @@ import numpy as np
 from gymnasium import spaces
 
 from sda.sim.config import SimConfig, make_config
-from sda.sim.simulator import SocialNavSim
+from sda.sim.simulator import SocialNavSim, non_negative_ints
 
 ENV_ID = "sda/SocialNav-v0"
 WORLD_LIMIT = 100.0  # metres; every scene lies well inside
@@ -62,7 +62,10 @@ class SocialNavEnv(gym.Env):
             raise ValueError(f"unknown reset option(s) {sorted(options)}; known: ['episode_id']")
         if episode_id is None:
             episode_id = int(self.np_random.integers(2**31))
-        obs = self.sim.reset(episode_ids=[episode_id])
+        if np.ndim(episode_id) != 0:
+            raise ValueError(f"reset option episode_id={episode_id!r} is invalid: one episode id (an integer) "
+                             "for this single env")
+        obs = self.sim.reset(episode_ids=[non_negative_ints([episode_id], "reset option episode_id")[0]])
         return self._obs(obs), {"behaviour": int(obs["behaviour"][0]), "episode_id": int(self.sim.episode_id[0])}
 
     def step(self, action):

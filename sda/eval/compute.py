@@ -23,6 +23,7 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type
 from sda.checkpoint import resolve_checkpoint
 from sda.config import EvalConfig
 from sda.eval.agents import AGENTS, TRAINED_AGENTS
+from sda.eval.report import read_summary
 from sda.models.loading import load_agent
 from sda.sim.config import make_config
 
@@ -74,7 +75,7 @@ def compute_table(rows: dict[str, Path], fmt: str = "markdown", steps: int = 200
               "training frames", "training time h", "machine"]
     lines = []
     for name, folder in tqdm(rows.items(), desc="compute", unit="row"):
-        summary = json.loads((Path(folder) / "summary.json").read_text())
+        summary = read_summary(folder)
         agent, run = summary["agent"], next(iter(summary["per_run"]))
         median, p95 = latency_ms(agent, run, steps)
         cells = [name, f"{parameter_count(agent, run):,}", f"{median:.2f} / {p95:.2f}"]

@@ -45,9 +45,45 @@ def parse_row(spec: str) -> tuple[str, Path]:
     return name, Path(folder)
 
 
+def read_summary(folder: Path) -> dict:
+    """An evaluation's ``summary.json``, or an error that names the file and what is wrong."""
+    path = Path(folder) / "summary.json"
+    try:
+        summary = json.loads(path.read_text())
+    except json.JSONDecodeError as err:
+        raise ValueError(f"{path} is not valid JSON ({'empty' if not path.read_text().strip() else err}): "
+                         "evaluate into that directory again") from None
+    missing = [k for k in ("per_run", "split", "episodes") if not isinstance(summary, dict) or k not in summary]
+    if missing:
+        raise ValueError(f"{path} is not an evaluate.py summary (it lacks {missing})")
+    return summary
+
+
 def seed_means(folder: Path) -> dict[str, dict]:
     """Each training seed's (run's) metric means in an evaluation, by run directory."""
-    return json.loads((folder / "summary.json").read_text())["per_run"]
+    return read_summary(folder)["per_run"]
+
+
+def check_comparable(rows: dict[str, Path]) -> None:
+    """Refuse to table and test rows evaluated on different splits or episode counts:
+    their means are of different episodes, so a test between them means nothing. (Rows
+    with different evaluation noise are comparable: the paper's Table 6 compares them.)"""
+    played = {name: (s["split"], s["episodes"]) for name, s in ((n, read_summary(f)) for n, f in rows.items())}
+    if len(set(played.values())) > 1:
+        raise ValueError("rows were evaluated on different episodes, so they cannot be compared: "
+                         + "; ".join(f"{name}: split {split}, {n} episodes" for name, (split, n) in played.items())
+                         + ". Evaluate every row on the same split and episode count")
+
+
+def parse_rows(specs) -> dict[str, Path]:
+    """``NAME=DIR`` specs as a dict, refusing a name given twice."""
+    rows: dict[str, Path] = {}
+    for spec in specs:
+        name, folder = parse_row(spec)
+        if name in rows:
+            raise ValueError(f"row name {name!r} is given twice ({rows[name]} and {folder}): name each row once")
+        rows[name] = folder
+    return rows
 
 
 def seed_summaries(folder: Path) -> list[dict]:
@@ -65,6 +101,7 @@ def paper_rows(table: str, names) -> dict[str, list[dict]]:
 
 def report(rows: dict[str, Path], reference: str, fmt: str = "markdown", paper: str | None = None,
            compute: bool = False) -> str:
+    check_comparable(rows)
     methods = {name: seed_summaries(folder) for name, folder in rows.items()}
     out = [comparison_table(methods, reference, fmt=fmt)]
     if paper:
@@ -87,10 +124,13 @@ def main(argv=None):
     parser.add_argument("--paper", choices=sorted(PAPER_TABLES), help="print the paper's published rows too")
     parser.add_argument("--compute", action="store_true", help="parameters, latency and training compute")
     args = parser.parse_args(argv)
-    rows = dict(parse_row(spec) for spec in args.rows)
-    if args.reference not in rows:
-        parser.error(f"--reference {args.reference!r} is not one of the rows {sorted(rows)}")
-    print(report(rows, args.reference, args.format, args.paper, args.compute))
+    try:
+        rows = parse_rows(args.rows)
+        if args.reference not in rows:
+            parser.error(f"--reference {args.reference!r} is not one of the rows {sorted(rows)}")
+        print(report(rows, args.reference, args.format, args.paper, args.compute))
+    except (ValueError, FileNotFoundError) as err:
+        parser.exit(2, f"{parser.prog}: error: {err}\n")
 
 
 if __name__ == "__main__":

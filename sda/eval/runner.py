@@ -10,17 +10,23 @@ deviation of those over runs (training seeds).
 from __future__ import annotations
 
 import csv
+import dataclasses
+import io
 import json
+import logging
 from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
 
+from sda.checkpoint import write_files_atomically
 from sda.config import EvalConfig
 from sda.eval.agents import AGENTS, TRAINED_AGENTS
 from sda.eval.policy_eval import evaluate_policy
 from sda.eval.video import record_policy_episode, write_video
 from sda.sim.metrics import METRIC_NAMES
+
+log = logging.getLogger(__name__)
 
 
 def runs_of(cfg: EvalConfig) -> list:
@@ -55,6 +61,10 @@ def summarize(rows: list[dict]) -> dict:
 def evaluate(cfg: EvalConfig) -> tuple[list[dict], dict]:
     runs = runs_of(cfg)
     ids = list(range(cfg.episodes))
+    if cfg.num_envs > cfg.episodes:  # each sub-env costs a simulator and its memory
+        log.warning("num_envs=%d is more than the %d episodes: using %d envs", cfg.num_envs, cfg.episodes,
+                    cfg.episodes)
+        cfg = dataclasses.replace(cfg, num_envs=cfg.episodes)
     rows: list[dict] = []
     bar = tqdm(total=len(runs) * cfg.episodes, unit="episode", disable=not cfg.progress)
     for run in runs:
@@ -80,13 +90,19 @@ def summary_of(rows: list[dict], agent: str, split: str, episodes: int, transfor
                     for k in METRIC_NAMES}}
 
 
+EVALUATION_FILES = ("episodes.csv", "summary.json")
+
+
 def write_evaluation(out: Path, rows: list[dict], summary: dict):
-    """``episodes.csv`` (one row per episode and run) and ``summary.json`` in ``out``."""
-    with open(Path(out) / "episodes.csv", "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
-    (Path(out) / "summary.json").write_text(json.dumps(summary, indent=2))
+    """``episodes.csv`` (one row per episode and run) and ``summary.json`` in ``out``,
+    both or neither (``write_files_atomically``: a full disk leaves nothing behind that
+    would block the directory)."""
+    table = io.StringIO(newline="")
+    writer = csv.DictWriter(table, fieldnames=list(rows[0]))
+    writer.writeheader()
+    writer.writerows(rows)
+    write_files_atomically(dict(zip((Path(out) / name for name in EVALUATION_FILES),
+                                    (table.getvalue(), json.dumps(summary, indent=2)))))
 
 
 def read_evaluation(folder: Path) -> tuple[list[dict], dict]:

@@ -19,6 +19,7 @@ from pathlib import Path
 from tensordict.nn import ProbabilisticTensorDictSequential, TensorDictModule, TensorDictSequential
 from torchrl.envs import TransformedEnv
 
+from sda import __version__ as SDA_VERSION
 from sda.checkpoint import config_differences, load_checkpoint, resolve_checkpoint
 from sda.models.config import ModelConfig, ObsShape, Stage2Config
 from sda.models.policy import Agent, build_agent
@@ -70,11 +71,47 @@ def _stage1_zero_z(agent: Agent, model: ModelConfig, state: dict, hold_every):
 
 
 def _stage2(agent: Agent, model: ModelConfig, state: dict, hold_every):
-    stage2 = Stage2Config(**state["config"]["stage2"])
+    stage2 = Stage2Config(**state["config"]["stage2"])  # load_agent checked the section
     adapter = build_adapter(model, stage2, agent.obs)
     adapter.load_state_dict(state["adapter"])
     wired = build_stage2_agent(agent, adapter, "z_hat", hold_every or stage2.hold_every)
     return wired.policy, wired.primers, adapter
+
+
+def saved_section(build, saved: dict, section: str, file):
+    """``build(**settings)`` of one config section of a checkpoint (a config dataclass, or
+    ``make_config`` for the env), with an error that says what is wrong with the file: a
+    section that is missing or not a mapping (not written by train.py), or settings this
+    version does not know (written by a newer version of SDA)."""
+    values = saved.get(section) if isinstance(saved, dict) else None
+    if not isinstance(values, dict):
+        found = "missing" if values is None else f"a {type(values).__name__}"
+        raise ValueError(f"checkpoint {file} has a malformed config: its {section!r} section is {found}, not a "
+                         "mapping of settings (was it written by train.py?)")
+    known = {f.name for f in dataclasses.fields(SimConfig if build is make_config else build)}
+    unknown = sorted(set(values) - known)
+    if unknown:
+        raise ValueError(f"checkpoint {file} has setting(s) this version of SDA ({SDA_VERSION}) does not know: "
+                         f"{', '.join(f'{section}.{k}' for k in unknown)}; it was probably written by a newer "
+                         "version: upgrade sda to load it")
+    return build(**values)
+
+
+def load_weights(module, weights, file) -> None:
+    """Load a checkpoint's state dict into ``module``, naming the file when it holds no
+    weights or weights of another network (torch's own message lists every key)."""
+    if not isinstance(weights, dict) or not weights:
+        raise ValueError(f"checkpoint {file} holds no model weights (its 'model' entry is "
+                         f"{'empty' if isinstance(weights, dict) else type(weights).__name__})")
+    expected = module.state_dict()
+    missing, unexpected = sorted(set(expected) - set(weights)), sorted(set(weights) - set(expected))
+    wrong = sorted(k for k in set(expected) & set(weights)
+                   if getattr(weights[k], "shape", None) != expected[k].shape)
+    if missing or unexpected or wrong:
+        raise ValueError(f"checkpoint {file} holds weights of another network than its config describes: "
+                         f"{len(missing)} missing (e.g. {missing[:2]}), {len(unexpected)} unexpected "
+                         f"(e.g. {unexpected[:2]}), {len(wrong)} of another shape (e.g. {wrong[:2]})")
+    module.load_state_dict(weights)
 
 
 AGENT_KINDS = {"stage1": _stage1, "stage1_zero_z": _stage1_zero_z, "stage2": _stage2}
@@ -100,16 +137,18 @@ def load_agent(checkpoint, kind: str, sim: SimConfig | None = None, hold_every: 
         hint = "agent=stage2" if stage == 2 else "agent=stage1 or stage1_zero_z"
         raise ValueError(f"{option}={checkpoint}: agent={kind} needs a stage-{STAGE_OF_KIND[kind]} checkpoint; "
                          f"{file} is a stage-{stage} one (use {hint})")
+    model = saved_section(ModelConfig, saved, "model", file)
+    transforms = saved_section(TransformsConfig, saved, "transforms", file)
+    trained_sim = saved_section(make_config, saved, "env", file)
     if sim is not None:
         diffs = config_differences(saved, {"env": dataclasses.asdict(sim)}, SENSOR_SETTINGS)
         if diffs:
             raise ValueError(f"checkpoint {file} was trained with other sensors: " + "; ".join(diffs))
-    model = ModelConfig(**saved["model"])
-    transforms = TransformsConfig(**saved["transforms"])
     if stage == 2:
-        transforms = dataclasses.replace(transforms, action_history=saved["stage2"]["history"])
-    agent = build_agent(model, env_shapes(make_config(**saved["env"]), transforms))
-    agent.modules.load_state_dict(state["model"])
+        stage2 = saved_section(Stage2Config, saved, "stage2", file)
+        transforms = dataclasses.replace(transforms, action_history=stage2.history)
+    agent = build_agent(model, env_shapes(trained_sim, transforms))
+    load_weights(agent.modules, state["model"], file)
     policy, primers, adapter = AGENT_KINDS[kind](agent, model, state, hold_every)
     transforms = dataclasses.replace(transforms, **(transform_overrides or {}))
     return LoadedAgent(kind, policy, primers, transforms, file, saved, agent, adapter)

@@ -12,7 +12,9 @@ fixed test episodes and training is reproducible bit for bit.
 
 from __future__ import annotations
 
+import math
 import zlib
+
 import mujoco
 import numpy as np
 
@@ -35,15 +37,20 @@ START_CANDIDATES = 64  # start cells drawn per round
 START_ROUNDS = 8  # rounds before giving up on the start rules
 
 
+MAX_EPISODE_ID = 2**63 - 1  # episode ids are int64 (the metrics' episode_id column)
+
+
 def non_negative_ints(values, what: str) -> np.ndarray:
-    """``values`` as int64, or a ValueError naming ``what`` for a negative, fractional or
-    non-numeric one (numpy would truncate 2.7 to episode 2, or fail deep inside)."""
+    """``values`` as int64, or a ValueError naming ``what`` for a negative, fractional,
+    non-finite, too large (beyond int64) or non-numeric one (numpy would truncate 2.7 to
+    episode 2, wrap 2**64-1 round to -1, or fail deep inside)."""
     array = np.asarray(values)
     if array.dtype.kind == "b" or array.dtype.kind not in "iuf":
-        raise ValueError(f"{what}s must be non-negative integers, got {list(np.ravel(values))}")
-    bad = [v for v in array.ravel().tolist() if v < 0 or v != int(v)]
+        raise ValueError(f"{what} must be non-negative integers, got {list(np.ravel(values))}")
+    bad = [v for v in array.ravel().tolist()
+           if not math.isfinite(v) or v < 0 or v != int(v) or v > MAX_EPISODE_ID]
     if bad:
-        raise ValueError(f"{what}s must be non-negative integers, got {bad}")
+        raise ValueError(f"{what} must be non-negative integers below 2**63, got {bad}")
     return array.astype(np.int64)
 
 
@@ -83,7 +90,7 @@ class SocialNavSim:
 
     def seed(self, seed: int):
         """Reseed the streams that draw each env's episode ids."""
-        seed = non_negative_ints([seed], "seed")[0]
+        seed = non_negative_ints([seed], "seeds")[0]
         self._episode_rngs = [np.random.default_rng([int(seed), e]) for e in range(self.num_envs)]
 
     # ------------------------------------------------------------------ reset
@@ -95,7 +102,7 @@ class SocialNavSim:
         """
         envs = np.arange(self.num_envs) if mask is None else np.nonzero(np.asarray(mask, dtype=bool))[0]
         if episode_ids is not None:
-            episode_ids = non_negative_ints(np.atleast_1d(np.asarray(episode_ids)), "episode id")
+            episode_ids = non_negative_ints(np.atleast_1d(np.asarray(episode_ids)), "episode ids")
             if episode_ids.shape != envs.shape:
                 raise ValueError(f"got {episode_ids.shape[0]} episode ids for {len(envs)} envs being reset")
         for n, e in enumerate(envs):

@@ -208,6 +208,11 @@ class SegmentedTrainer:
             raise FileNotFoundError(f"resume=true but there is no checkpoint under {self.checkpoints.folder}; "
                                     "start without resume=true, or point hydra.run.dir at the run to resume")
         path, state = found
+        saved_stage = state["config"].get("stage", 1) if isinstance(state["config"], dict) else None
+        if saved_stage != self.cfg.stage:
+            raise ValueError(f"resume=true with stage={self.cfg.stage}, but {self.out_dir} holds a stage-{saved_stage} "
+                             f"run ({path}): resume it with stage={saved_stage}, or train stage {self.cfg.stage} in a "
+                             "fresh directory (hydra.run.dir=...)")
         check_compatible(state["config"], self.cfg.to_dict(), path, self.structural)
         if state.get("finalized"):  # weights only: the run is over
             self.resume_finalized(path, int(state["frames"]))
