@@ -66,12 +66,14 @@ BUDGET_PAIRS = (("SDA S1 (GT traj)", "Baseline"), ("SDA S1 (GT traj)", "no adapt
 
 STUDY_EPISODES = 100
 COMMITTED = ROOT / "results" / "study"  # the study's runs and its committed evaluations
-NEUTRAL_KEYS = ("threads", "progress", "num_envs")  # evaluate.py overrides that change no number
+# evaluate.py overrides that change how, not what, is evaluated: the episodes and agents stay the
+# same, and the metrics at most by float rounding (thread count and batch shape; docs/reliability.md)
+NEUTRAL_KEYS = ("threads", "progress", "num_envs")
 
 
 def settings_of(episodes: int, overrides=()) -> dict:
     """What an evaluation's numbers depend on: the episode count and every override but
-    the ``NEUTRAL_KEYS`` (batched evaluation equals one env at a time: tests/test_eval.py)."""
+    the ``NEUTRAL_KEYS``."""
     kept = sorted(o for o in overrides if o.split("=", 1)[0].lstrip("+") not in NEUTRAL_KEYS)
     return {"episodes": episodes, "overrides": kept}
 
