@@ -37,6 +37,10 @@ VARIANTS = {
     "overlapped": ["algo.collector=overlapped"],
     "bf16": ["algo.collector=sync", "model.cnn_precision=bfloat16"],
     "overlapped_bf16": ["algo.collector=overlapped", "model.cnn_precision=bfloat16"],
+    # the batch shape and CNN width: before (32 sub-envs x 64 steps, 8/16 channels, what the
+    # study trained with) and after (64 x 32, 4/8 channels: 1.6x the frames/s on an AVX2 CPU)
+    "envs32x64_cnn8": ["algo.num_envs=32", "algo.rollout_steps=64", "model.cnn_channels=8"],
+    "envs64x32_cnn4": ["algo.num_envs=64", "algo.rollout_steps=32", "model.cnn_channels=4"],
 }
 
 

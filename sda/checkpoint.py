@@ -240,6 +240,9 @@ STRUCTURAL = {
     "env": ("cameras", "depth_width", "depth_height", "hfov_deg", "max_depth"),
 }
 STAGE2_STRUCTURAL = {**STRUCTURAL, "stage2": ("history", "history_inputs", "width", "depth")}
+# Settings of a structural section that change how a network computes, not its weights:
+# a float32 checkpoint runs under bfloat16 and back (model.cnn_precision=auto picks per machine).
+COMPUTE_ONLY = {"model": {"cnn_precision"}}
 
 
 def config_differences(saved: dict, current: dict, structural: dict = STRUCTURAL) -> list[str]:
@@ -247,7 +250,7 @@ def config_differences(saved: dict, current: dict, structural: dict = STRUCTURAL
     diffs = []
     for section, keys in structural.items():
         old, new = saved.get(section, {}), current.get(section, {})
-        for key in keys or sorted(set(old) | set(new)):
+        for key in keys or sorted((set(old) | set(new)) - COMPUTE_ONLY.get(section, set())):
             if old.get(key) != new.get(key):
                 diffs.append(f"{section}.{key}: checkpoint {old.get(key)!r}, config {new.get(key)!r}")
     return diffs

@@ -169,7 +169,8 @@ def test_every_reader_sees_a_setting_a_stage1_checkpoint_predates_as_its_legacy_
 
 def test_a_checkpoint_from_before_cnn_precision_reads_as_float32(tmp_path, stage1_run):
     """Checkpoints written before ``model.cnn_precision`` (all the study's) were trained
-    in float32: stage 2 on one runs with the default config and refuses bfloat16."""
+    in float32; the precision changes no weight, so stage 2 on one runs with the default
+    (auto) config and with bfloat16 alike."""
     import dataclasses
 
     from sda.checkpoint import Checkpoints
@@ -180,8 +181,7 @@ def test_a_checkpoint_from_before_cnn_precision_reads_as_float32(tmp_path, stage
     assert load_checkpoint(checkpoints.latest())["config"]["model"]["cnn_precision"] == "float32"
     assert stage2(tmp_path, stage1_run).stage1 is not None
     bf16 = dataclasses.replace(MODEL, cnn_precision="bfloat16")
-    with pytest.raises(ValueError, match="model.cnn_precision: checkpoint 'float32', config 'bfloat16'"):
-        stage2(tmp_path / "bf16", stage1_run, model=bf16)
+    assert stage2(tmp_path / "bf16", stage1_run, model=bf16).stage1 is not None
 
 
 def test_stage2_refuses_a_stage2_checkpoint_as_its_stage1(tmp_path, stage1_run):

@@ -260,3 +260,21 @@ def test_checkpoints_store_the_config_that_was_built(tmp_path):
     saved = load_checkpoint(t.checkpoints.latest())["config"]
     assert saved == t.cfg.to_dict()
     assert saved["transforms"]["traj_length"] == 5 and saved["env"]["max_steps"] == 40
+
+
+def test_auto_precision_is_bfloat16_only_where_the_device_computes_it_natively(monkeypatch):
+    """model.cnn_precision=auto: bfloat16 on a CPU with native bfloat16 (AMX / AVX512-BF16)
+    that oneDNN may use, float32 on an AVX2 CPU, whatever this machine is."""
+    from sda.models import encoders
+    for bf16, capability, isa, expected in [(True, "AVX512", "ALL", torch.bfloat16), (False, "AVX2", "ALL", None),
+                                            (True, "AVX2", "ALL", None), (True, "AVX512", "AVX2", None),
+                                            (True, "AVX512", "AVX512_CORE_AMX", torch.bfloat16)]:
+        encoders.native_bfloat16.cache_clear()
+        monkeypatch.setattr(torch.ops.mkldnn, "_is_mkldnn_bf16_supported", lambda bf16=bf16: bf16)
+        monkeypatch.setattr(torch.backends.cpu, "get_cpu_capability", lambda capability=capability: capability)
+        monkeypatch.setenv("ONEDNN_MAX_CPU_ISA", isa)
+        assert encoders.compute_dtype("auto", torch.device("cpu")) == expected, (bf16, capability, isa)
+    assert encoders.compute_dtype("float32", torch.device("cpu")) is None
+    assert encoders.compute_dtype("bfloat16", torch.device("cpu")) == torch.bfloat16
+    encoders.native_bfloat16.cache_clear()
+    assert ModelConfig().cnn_precision == "auto"

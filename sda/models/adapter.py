@@ -13,7 +13,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from sda.models.encoders import PRECISIONS, computing_in
+from sda.models.encoders import computing_in
 
 
 class MixerBlock(nn.Module):
@@ -33,12 +33,12 @@ class MixerBlock(nn.Module):
 class Adapter(nn.Module):
     def __init__(self, history: int, feature_dim: int, action_dim: int = 2, latent_dim: int = 128,
                  width: int = 128, depth: int = 2, inputs: tuple[str, ...] = ("perception",),
-                 precision: str = "float32"):
+                 precision: str = "auto"):
         super().__init__()
         if history < 1 or depth < 1 or width < 1:
             raise ValueError(f"adapter needs history, depth and width >= 1, got {history}, {depth}, {width}")
         self.history, self.feature_dim, self.action_dim = history, feature_dim, action_dim
-        self.compute_dtype = PRECISIONS[precision]
+        self.precision = precision  # a key of PRECISIONS
         self.inputs = tuple(inputs)  # the per-step features it reads, concatenated in this order (their names)
         self.embed = nn.Linear(feature_dim + action_dim, width)
         self.blocks = nn.Sequential(*[MixerBlock(history, width) for _ in range(depth)])
@@ -50,7 +50,7 @@ class Adapter(nn.Module):
         if features.shape[-2] != self.history or actions.shape[-2] != self.history:
             raise ValueError(f"adapter expects histories of {self.history} steps, got features "
                              f"{tuple(features.shape)} and actions {tuple(actions.shape)}")
-        with computing_in(self.compute_dtype, features.device):
+        with computing_in(self.precision, features.device):
             x = self.blocks(self.embed(torch.cat([features, actions], dim=-1)))
             z_hat = self.out(self.norm(x).mean(dim=-2))
         return z_hat.float()

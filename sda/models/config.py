@@ -37,9 +37,10 @@ class ModelConfig(CheckedConfig):
     traj_hidden: int = 256  # hidden width of mu
     cnn_channels: int = 8  # first conv width; the second is twice that
     perception_dim: int = 128  # perception feature size (also what the stage-2 adapter sees)
-    # dtype the perception CNN computes in: a key of sda.models.encoders.PRECISIONS
-    # ("bfloat16": autocast, ~1.3x faster PPO updates on CPUs with AMX; weights stay float32)
-    cnn_precision: str = "float32"
+    # dtype the perception CNN computes in: a key of sda.models.encoders.PRECISIONS ("auto":
+    # bfloat16 where the device computes it natively (AMX, AVX512-BF16, CUDA), else float32;
+    # "bfloat16": autocast, ~1.3x faster PPO updates on CPUs with AMX; weights stay float32)
+    cnn_precision: str = "auto"
     core: str = "lstm"  # the recurrent core: a key of sda.models.encoders.CORES
     hidden_size: int = 256  # width of the fused inputs and of the recurrent state
     proximity: bool = False  # Baseline + Proximity: auxiliary risk and compass heads
@@ -84,7 +85,7 @@ class Stage2Config(CheckedConfig):
     depth: int = 2  # mixer blocks
     # dtype psi computes in: a key of sda.models.encoders.PRECISIONS ("bfloat16": autocast,
     # ~1.45x faster adapter updates on CPUs with AMX; its weights and loss stay float32)
-    adapter_precision: str = "float32"
+    adapter_precision: str = "auto"
     act_with: str = "z_hat"  # deploy with the adapter's latent (DAgger); "z": with the true one
     hold_every: int = 1  # refresh the adapter's latent every k steps
     num_envs: int = 32  # sub-envs collecting data

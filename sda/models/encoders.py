@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import functools
+import logging
 import math
+import os
 
 import torch
 from torch import nn
@@ -23,16 +26,49 @@ def channels_last_under_autograd(module, inputs, output: torch.Tensor) -> torch.
     return output.contiguous(memory_format=torch.channels_last) if torch.is_grad_enabled() else output
 
 
+log = logging.getLogger(__name__)
+
 # ``model.cnn_precision`` and ``stage2.adapter_precision`` -> the dtype the perception
 # encoder or the adapter computes in (None: float32, no autocast). bfloat16 runs that one
 # module under torch.autocast: the weights, the optimiser and everything outside it (the
-# recurrent core, the heads, the losses) stay float32.
-PRECISIONS = {"float32": None, "bfloat16": torch.bfloat16}
+# recurrent core, the heads, the losses) stay float32, so a checkpoint is the same
+# whatever precision trained it. "auto" (the default) is bfloat16 where the device
+# computes it natively and float32 elsewhere, decided per device where the module runs.
+PRECISIONS = {"auto": "auto", "float32": None, "bfloat16": torch.bfloat16}
 
 
-def computing_in(dtype: torch.dtype | None, device: torch.device):
-    """The autocast context of one module's forward: ``dtype`` (a value of PRECISIONS) on
-    ``device``'s type, or no autocast at all for None (float32, bit for bit as before)."""
+@functools.cache
+def native_bfloat16(device_type: str) -> bool:
+    """Whether ``device_type`` computes bfloat16 natively: a CUDA GPU that supports it, or
+    a CPU with AMX or AVX512-BF16 that oneDNN may use (``ONEDNN_MAX_CPU_ISA`` can hold it
+    to an older ISA). Elsewhere bfloat16 is emulated: measured 3x slower than float32 on
+    an AVX2 CPU (docs/benchmarks.md). Logged once per device type."""
+    if device_type == "cuda":
+        native = torch.cuda.is_available() and torch.cuda.is_bf16_supported()
+    elif device_type == "cpu":
+        isa = os.environ.get("ONEDNN_MAX_CPU_ISA", "ALL").upper()
+        native = (torch.ops.mkldnn._is_mkldnn_bf16_supported()
+                  and torch.backends.cpu.get_cpu_capability() not in ("DEFAULT", "AVX2")
+                  and (isa == "ALL" or "BF16" in isa or "AMX" in isa))
+    else:
+        native = False
+    log.info("precision auto on %s: %s", device_type,
+             "bfloat16 (computed natively)" if native else "float32 (bfloat16 would be emulated here)")
+    return native
+
+
+def compute_dtype(precision: str, device: torch.device) -> torch.dtype | None:
+    """The dtype a module set to ``precision`` (a key of PRECISIONS) computes in on ``device``."""
+    dtype = PRECISIONS[precision]
+    if dtype == "auto":
+        return torch.bfloat16 if native_bfloat16(device.type) else None
+    return dtype
+
+
+def computing_in(precision: str, device: torch.device):
+    """The autocast context of one module's forward at ``precision`` on ``device``, or no
+    autocast at all where that is float32 (bit for bit as without the setting)."""
+    dtype = compute_dtype(precision, device)
     return torch.autocast(device.type, dtype=dtype, enabled=dtype is not None)
 
 
@@ -49,13 +85,14 @@ class PerceptionEncoder(nn.Module):
     ``precision="bfloat16"`` computes the encoder under bfloat16 autocast, in collection,
     training and evaluation alike (so PPO's behaviour and trained policies agree), and
     returns float32 features. It pays on CPUs with AMX or AVX512-BF16 (measured: PPO's
-    learner 1.3x faster at 1 thread) and on GPUs; elsewhere bfloat16 is emulated and slower.
+    learner 1.3x faster at 1 thread) and on GPUs; elsewhere bfloat16 is emulated and
+    slower, which is why the default ``"auto"`` only takes it where it is native.
     """
 
     def __init__(self, cameras: int, height: int, width: int, channels: int, out_dim: int, boxes: int = 5,
-                 precision: str = "float32"):
+                 precision: str = "auto"):
         super().__init__()
-        self.compute_dtype = PRECISIONS[precision]
+        self.precision = precision
         c1, c2 = channels, 2 * channels
         self.cnn = nn.Sequential(
             nn.Conv2d(cameras, c1, 3, stride=2, padding=1), nn.ReLU(), ResidualBlock(c1),
@@ -68,7 +105,7 @@ class PerceptionEncoder(nn.Module):
 
     def forward(self, depth: torch.Tensor, bbox: torch.Tensor) -> torch.Tensor:
         lead = depth.shape[:-3]
-        with computing_in(self.compute_dtype, depth.device):
+        with computing_in(self.precision, depth.device):
             x = self.cnn(depth.reshape(-1, *depth.shape[-3:]))
             x = torch.cat([x, bbox.reshape(-1, bbox.shape[-2] * bbox.shape[-1]).to(x.dtype)], dim=-1)
             features = self.head(x)
