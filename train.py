@@ -1,57 +1,8 @@
-"""Training entry point: ``python train.py +exp=traj20`` trains SDA stage 1, and
-``python train.py +exp=traj20 stage=2 stage1_checkpoint=RUN_DIR`` its adapter.
+"""Training from a checkout: ``python train.py +exp=traj20`` trains SDA stage 1, and
+``python train.py +exp=traj20 stage=2 stage1_checkpoint=RUN_DIR`` its adapter. The same
+command as ``sda-train`` and ``python -m sda.train`` (``sda/train/cli.py``)."""
 
-    python train.py                               # stage 1, default model, small budget
-    python train.py +exp=traj20 total_frames=2000000
-    python train.py +exp=traj20 resume=true hydra.run.dir=outputs/<that run>
-    python train.py -m +exp=traj1,traj5,traj20,traj50   # a sweep (Hydra multirun)
-    python train.py +exp=traj20 stage=2 stage1_checkpoint=outputs/<stage-1 run> total_frames=5000000
-
-Outputs (CSV curves, wandb offline run, checkpoints) go to Hydra's run directory.
-"""
-
-from __future__ import annotations
-
-from pathlib import Path
-
-import hydra
-from hydra.core.hydra_config import HydraConfig
-from omegaconf import DictConfig
-
-from sda.checkpoint import claim_run_dir
-from sda.config import apply_threads, launcher_jobs, register_configs, train_config
-from sda.train.distributed import close, init_ranks, same_on_all_ranks
-from sda.train.logs import RunLogger, write_run_info
-from sda.train.segments import run_training
-from sda.train.stage1 import Stage1Trainer
-from sda.train.stage2 import Stage2Trainer
-
-register_configs()
-TRAINERS = {1: Stage1Trainer, 2: Stage2Trainer}  # cfg.stage -> trainer
-
-
-@hydra.main(version_base=None, config_path="conf", config_name="config")
-def main(node: DictConfig) -> None:
-    cfg = train_config(node)
-    threads = apply_threads(cfg.threads, launcher_jobs())
-    ranks = init_ranks(cfg.device)  # torchrun: DD-PPO over ranks
-    try:
-        out_dir = Path(same_on_all_ranks(HydraConfig.get().runtime.output_dir, "run directory", ranks))
-        same_on_all_ranks(cfg.to_dict(), "config", ranks)
-        # rank 0 owns the run directory; the others log beside it, for debugging
-        own_dir = out_dir if ranks.main else out_dir / f"rank{ranks.rank}"
-        log = cfg.logger
-        with claim_run_dir(own_dir, cfg.resume, "training run"):
-            write_run_info(own_dir, cfg.device, threads)
-            logger = RunLogger(own_dir, cfg.exp_name, log.backends if ranks.main else ["csv"], log.project,
-                               log.wandb_mode, log.progress and ranks.main, config=cfg.to_dict())
-            try:
-                run_training(TRAINERS[cfg.stage](cfg, out_dir, logger, ranks), cfg.resume)
-            finally:
-                logger.close()
-    finally:
-        close(ranks)
-
+from sda.train.cli import main
 
 if __name__ == "__main__":
     main()

@@ -95,7 +95,8 @@ def main():
         v for k, v in per.items() if k.startswith("collect:"))
     per["train: buffer, logging, rest"] = 1000 * total_train / args.batches - sum(
         v for k, v in per.items() if k.startswith("train:"))
-    per["collect (total)"], per["train (total)"] = 1000 * total_collect / args.batches, 1000 * total_train / args.batches
+    per["collect (total)"] = 1000 * total_collect / args.batches
+    per["train (total)"] = 1000 * total_train / args.batches
     dtype = compute_dtype(cfg.model.cnn_precision, torch.device(cfg.device))
     print(f"{machine_description(cfg.device)}; capability {torch.backends.cpu.get_cpu_capability()}; "
           f"{threads} threads; model.cnn_precision={cfg.model.cnn_precision} -> {dtype or torch.float32}")

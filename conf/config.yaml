@@ -15,3 +15,27 @@ checkpoint_every: 10000
 resume: false
 seed: 0
 device: cpu
+
+hydra:
+  help:
+    app_name: sda-train
+    template: |-
+      sda-train: train SDA stage 1 (PPO with privileged inputs) or stage 2 (the adapter).
+      Also `python train.py` in a checkout and `python -m sda.train`.
+
+      Usage: sda-train [+exp=ROW] [KEY=VALUE ...]          one run
+             sda-train -m +sweep=NAME [KEY=VALUE ...]      a sweep (Hydra multirun)
+
+        sda-train +exp=traj20                               stage 1 of SDA (trajectory N = 20)
+        sda-train +exp=traj20 env=search total_frames=5120000
+        sda-train +exp=traj20 resume=true hydra.run.dir=RUN continue a stopped run
+        sda-train +exp=traj20 stage=2 stage1_checkpoint=RUN the adapter on a stage-1 run
+        sda-train +exp=traj20 init_from=RUN +noise=depth    fine-tune with depth noise
+        sda-train -m +sweep=main_table                      a paper table x 3 seeds
+        sda-train +exp=traj20 device=cuda                   the same run on a GPU
+
+      Config groups (choose one with GROUP=OPTION, or add with +GROUP=OPTION):
+      $APP_CONFIG_GROUPS
+      Every key, its type and default: sda-train --cfg job
+      Hydra's own options: sda-train --hydra-help
+      Documentation: docs/ in the repository (mkdocs serve)

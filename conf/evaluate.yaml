@@ -8,3 +8,24 @@ episodes: 8
 num_envs: 4
 env:
   split: test
+
+hydra:
+  help:
+    app_name: sda-eval
+    template: |-
+      sda-eval: evaluate an agent on fixed episodes with the paper's metrics.
+      Also `python evaluate.py` in a checkout and `python -m sda.eval`.
+
+      Usage: sda-eval [agent=NAME] [checkpoints=[RUN,...]] [KEY=VALUE ...]
+
+        sda-eval                                            heuristic expert, 8 test episodes
+        sda-eval agent=random episodes=100 num_envs=10 seeds=[0,1,2]
+        sda-eval agent=stage1 checkpoints=[RUN_A,RUN_B] episodes=100   one run per training seed
+        sda-eval agent=stage1_zero_z checkpoints=[RUN]      the same network with z = 0
+        sda-eval agent=stage2 checkpoints=[S2_RUN] hold_every=2
+        sda-eval agent=stage1 checkpoints=[RUN] +noise=depth   with the paper's depth noise
+        sda-eval agent=heuristic episodes=10 videos=[3,7]   also top-down GIFs
+
+      Writes episodes.csv and summary.json to the run directory (hydra.run.dir=...).
+      Config groups: $APP_CONFIG_GROUPS
+      Every key, its type and default: sda-eval --cfg job

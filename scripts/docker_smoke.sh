@@ -28,23 +28,23 @@ if ! podman image exists "$BASE"; then
 fi
 echo "docker_smoke: base image ready in $((SECONDS - t0)) s"
 wheel=$(ls /opt/wheels/torch-2.13.0*.whl 2>/dev/null | head -1 || true)
-mkdir -p .whl
-if [ -n "$wheel" ]; then cp "$wheel" .whl/; else
-  pip download -q --no-deps -d .whl torch==2.13.0 --index-url https://download.pytorch.org/whl/cpu; fi
+[ -n "$wheel" ] || { echo "docker_smoke: no CPU torch 2.13.0 wheel under /opt/wheels to build with" >&2; exit 2; }
+cp "$wheel" .whl/
 wheel=.whl/$(ls .whl | grep '^torch-2.13.0' | head -1)
 cert=${PIP_CERT:-/etc/ssl/certs/ca-certificates.crt}
 t1=$SECONDS
 buildah bud --isolation chroot --pull=never --layers=false -q --build-arg "BASE=$BASE" \
-  --build-arg "TORCH=$wheel" --build-arg TORCH_INDEX=https://pypi.org/simple \
+  --build-arg "TORCH=$wheel" \
   --secret "id=pip_cert,src=$cert" -t "$IMAGE" . > "$WORK/build.log"
 echo "docker_smoke: image built in $((SECONDS - t1)) s"
 out=$(mktemp -d /var/tmp/sda-smoke-out.XXXX)
 ctr=$(buildah from --pull=never "$IMAGE")
 trap 'buildah rm "$ctr" > /dev/null' EXIT
 t2=$SECONDS
-buildah run --isolation chroot -v "$out:/sda/outputs" "$ctr" -- sh -c '
-  python train.py +exp=traj20 total_frames=4096 checkpoint_every=2048 logger=csv threads=2 hydra.run.dir=outputs/train &&
-  python evaluate.py agent=stage1 "checkpoints=[outputs/train]" episodes=2 num_envs=2 progress=false hydra.run.dir=outputs/eval' \
+chmod 777 "$out"  # the image runs as its user sda
+buildah run --isolation chroot -v "$out:/home/sda/outputs" "$ctr" -- sh -c '
+  sda-train +exp=traj20 total_frames=4096 checkpoint_every=2048 logger=csv threads=2 hydra.run.dir=outputs/train &&
+  sda-eval agent=stage1 "checkpoints=[outputs/train]" episodes=2 num_envs=2 progress=false hydra.run.dir=outputs/eval' \
   > "$WORK/run.log" 2>&1 || { tail -20 "$WORK/run.log"; exit 1; }
 echo "docker_smoke: training and evaluation in the image took $((SECONDS - t2)) s"
 for f in train/checkpoints/ckpt_000000004096.pt train/csv/scalars/train/loss_objective.csv eval/episodes.csv eval/summary.json; do

@@ -1,4 +1,4 @@
-"""Evaluate the study of issue 11 and print its table: every finished run of
+"""Evaluate the study (the paper's main comparison on env=search) and print its table: every finished run of
 ``scripts/run_study.py`` on the same 100 test episodes of env=search, deterministic
 actions, then ``sda.eval.report`` with Welch's t-test of SDA stage 2 against each row and
 the paper's Table 1 beside it (written to ``results/study/table.md``).
@@ -29,6 +29,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
+
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from run_study import ROOT, study_queue  # noqa: E402
 
@@ -53,7 +55,7 @@ ROWS = {
     "Baseline (GT hGPS)": ("baseline_hgps", "baseline_hgps", "stage1"),  # the paper's name for it
 }
 REFERENCE = "SDA S2"
-# The issue's bar, judged on S and SPS (it names those; F and ES, where SDA's lead is on
+# The study's bar, judged on S and SPS (it names those; F and ES, where SDA's lead is on
 # this task, are judged alike) for every stage-2 row: stage 1 above the Baseline (Welch
 # p < GOAL_ALPHA), stage 2 recovering at least half of that gap, stage 2 above z = 0.
 GOAL_METRICS, GOAL_ALPHA, GOAL_SHARE = ("S", "SPS", "F", "ES"), 0.05, 0.5
@@ -215,10 +217,39 @@ def study_table(jobs, out: Path, episodes: int = STUDY_EPISODES, redo: bool = Fa
     report += "\n" + goals_table({name: list(runs.values()) for name, runs in per_run.items()}) + "\n"
     report += "\n" + seeds_table(per_run) + "\n"
     (out / "table.md").write_text(report)
+    (out / "summary.md").write_text(summary_table(per_run))
+    if out == COMMITTED:
+        write_readme_results(ROOT / "README.md", summary_table(per_run))
     return report
 
 
 SEED_METRICS = ("S", "SPS", "F", "CR", "ES")
+
+
+README_START, README_END = "<!-- results: scripts/evaluate_study.py writes this block -->", "<!-- results end -->"
+
+
+def summary_table(per_run: dict[str, dict[str, dict]]) -> str:
+    """The study's rows in five metrics, mean ± std over training seeds: the README's
+    results summary (``summary.md``)."""
+    lines = ["| row | seeds | " + " | ".join(SEED_METRICS) + " |", "|---|---|" + "---|" * len(SEED_METRICS)]
+    for name, runs in per_run.items():
+        cells = []
+        for k in SEED_METRICS:
+            values = np.array([means[k] for means in runs.values()])
+            cells.append(f"{values.mean():.2f}" + (f" ± {values.std(ddof=1):.2f}" if len(values) > 1 else ""))
+        lines.append(f"| {name} | {len(runs)} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def write_readme_results(readme: Path, table: str) -> None:
+    """Replace the README's results block (between ``README_START`` and ``README_END``)
+    with ``table``, so the README's summary is never typed by hand."""
+    text = readme.read_text()
+    if README_START not in text or README_END not in text:
+        raise SystemExit(f"{readme} has no results block ({README_START} ... {README_END})")
+    head, rest = text.split(README_START, 1)
+    readme.write_text(head + README_START + "\n" + table + README_END + rest.split(README_END, 1)[1])
 
 
 def seeds_table(per_run: dict[str, dict[str, dict]]) -> str:
@@ -232,7 +263,7 @@ def seeds_table(per_run: dict[str, dict[str, dict]]) -> str:
 
 
 def goals_table(rows: dict[str, list[dict]]) -> str:
-    """The issue's three goals per stage-2 row and metric, from one summary per training
+    """The study's three goals per stage-2 row and metric, from one summary per training
     seed: stage 1 − Baseline (Welch p), the share of that gap stage 2 recovers, and stage
     2 − z = 0 (Welch p); a goal is met at p < GOAL_ALPHA (share >= GOAL_SHARE). Needs
     two seeds of a row for its test; fewer: "n/a"."""
@@ -260,7 +291,7 @@ def goals_table(rows: dict[str, list[dict]]) -> str:
             lines.append(f"| {name} | {metric} | {gap:+.2f} (p {p_gap:.2g}) | {verdict(gap, p_gap)} | {share:.2f} | "
                          f"{'met' if share >= GOAL_SHARE else 'not met'} | {lead:+.2f} (p {p_lead:.2g}) | "
                          f"{verdict(lead, p_lead)} |")
-    return ("The issue's goals on S and SPS, F and ES judged alike (Welch's t-test over training seeds, p < 0.05; "
+    return ("The study's goals on S and SPS, F and ES judged alike (Welch's t-test over training seeds, p < 0.05; "
             "share = (S2 − Baseline) / (S1 − Baseline), goal >= 0.5):\n\n" + "\n".join(lines))
 
 

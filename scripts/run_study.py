@@ -74,7 +74,7 @@ def sweep_jobs(name: str) -> list[Job]:
         for exp in str(params["+exp"]).split(","):
             fill = {"${exp_name}": exp, "${seed}": seed}  # exp_name is the exp file's name in every row
 
-            def filled(text: str) -> Path:
+            def filled(text: str, fill=fill) -> Path:
                 for key, value in fill.items():
                     text = text.replace(key, value)
                 return ROOT / text

@@ -57,7 +57,8 @@ class Checkpoints:
             os.replace(tmp, path)
         except (OSError, RuntimeError) as err:
             tmp.unlink(missing_ok=True)
-            raise OSError(f"could not write checkpoint {path} ({err}); {free_mib(self.folder):.1f} MiB free on its disk; "
+            raise OSError(f"could not write checkpoint {path} ({err}); "
+                          f"{free_mib(self.folder):.1f} MiB free on its disk; "
                           f"the last good checkpoint is {self.latest() or 'none'}") from err
         for old in self.all()[:-self.keep]:
             old.unlink()

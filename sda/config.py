@@ -18,6 +18,7 @@ import math
 import os
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 
 from hydra.core.config_store import ConfigStore
 from omegaconf import DictConfig, OmegaConf
@@ -29,7 +30,8 @@ from sda.transforms.stack import TransformsConfig
 
 log = logging.getLogger(__name__)
 
-COLLECTOR_NAMES = ("sync", "multi_sync", "overlapped", "distributed")  # algo.collector; the classes: sda.train.segments.COLLECTORS
+# algo.collector; the classes: sda.train.segments.COLLECTORS
+COLLECTOR_NAMES = ("sync", "multi_sync", "overlapped", "distributed")
 LAUNCHERS = ("mp", "submitit", "submitit_delayed")  # algo.launcher: how collector=distributed starts its workers
 LOGGER_BACKENDS = ("csv", "wandb")
 WANDB_MODES = ("offline", "online", "disabled")
@@ -121,7 +123,8 @@ def check_device(device: str) -> None:
     if kind == "cuda" and not torch.cuda.is_available():
         raise ValueError(f"device={device!r} but this machine has no CUDA GPU that torch can use "
                          "(torch.cuda.is_available() is False); use device=cpu")
-    if kind == "cuda" and torch.device(device).index is not None and torch.device(device).index >= torch.cuda.device_count():
+    index = torch.device(device).index
+    if kind == "cuda" and index is not None and index >= torch.cuda.device_count():
         raise ValueError(f"device={device!r} but only {torch.cuda.device_count()} CUDA device(s) are visible")
 
 
@@ -272,10 +275,26 @@ def launcher_jobs() -> int:
     return jobs if isinstance(jobs, int) and jobs > 0 else (os.cpu_count() or 1)
 
 
+def config_dirs() -> tuple[Path, Path]:
+    """The Hydra config folder and the sweep files: a checkout's top-level ``conf/`` and
+    ``sweeps/`` (where the design keeps them, edited in place), else the copies an
+    installed wheel carries inside the package (``sda/conf``, ``sda/sweeps``: pyproject.toml
+    maps them there at build time), so the commands run from any directory."""
+    checkout = Path(__file__).resolve().parents[1]
+    if (checkout / "conf" / "config.yaml").is_file() and (checkout / "sweeps").is_dir():
+        return checkout / "conf", checkout / "sweeps"
+    package = Path(__file__).resolve().parent
+    return package / "conf", package / "sweeps"
+
+
 def register_configs():
+    """The schemas, and every sweep file as the ``sweep`` group (``+sweep=NAME``): the sweeps
+    live in their own folder, so they are stored here rather than found under ``conf/``."""
     cs = ConfigStore.instance()
     cs.store(name="train_schema", node=TrainConfig)
     cs.store(name="eval_schema", node=EvalConfig)
+    for path in sorted(config_dirs()[1].glob("*.yaml")):
+        cs.store(group="sweep", name=path.stem, node=OmegaConf.load(path), package="_global_")
 
 
 def train_config(node: DictConfig) -> TrainConfig:

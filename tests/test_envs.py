@@ -27,7 +27,7 @@ def test_gym_reset_seed_is_deterministic_and_metrics_arrive_at_the_end():
     b, _ = env.reset(seed=5)
     for k in a:
         np.testing.assert_array_equal(a[k], b[k])
-    for t in range(20):
+    for _t in range(20):
         _, _, term, trunc, info = env.step(np.array([0.3, 0.2], np.float32))
         if term or trunc:
             break

@@ -5,8 +5,16 @@ import json
 import numpy as np
 import pytest
 
-from sda.eval.latent import (analyse, collect, embed, fidelity_by_behaviour, offsets_from_hgps, position_by_behaviour,
-                             position_probe, separation)
+from sda.eval.latent import (
+    analyse,
+    collect,
+    embed,
+    fidelity_by_behaviour,
+    offsets_from_hgps,
+    position_by_behaviour,
+    position_probe,
+    separation,
+)
 from tests.stage_runs import stage2
 
 

@@ -3,8 +3,7 @@ import torch
 from tensordict import TensorDict
 from torchrl.modules import set_recurrent_mode
 
-from sda.models.config import ModelConfig
-from sda.models.config import ObsShape
+from sda.models.config import ModelConfig, ObsShape
 from sda.models.policy import build_agent
 
 OBS = ObsShape(cameras=2, height=24, width=32, traj_length=20)

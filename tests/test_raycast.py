@@ -5,8 +5,17 @@ import numpy as np
 import pytest
 
 from sda.sim.navgrid import NavGrid
-from sda.sim.raycast import (CAMERA_PRESETS, HIT_FLOOR, HIT_HUMANOID, HIT_NONE, HIT_STATIC, MujocoDepth,
-                             camera_poses, cast_depth_columns, pixel_slopes)
+from sda.sim.raycast import (
+    CAMERA_PRESETS,
+    HIT_FLOOR,
+    HIT_HUMANOID,
+    HIT_NONE,
+    HIT_STATIC,
+    MujocoDepth,
+    camera_poses,
+    cast_depth_columns,
+    pixel_slopes,
+)
 from sda.sim.scene import load_scene
 from sda.sim.world import HUMAN_HALF, HUMAN_RADIUS, HUMAN_ZC, WorldModel
 from tests.conftest import box_scene
@@ -21,8 +30,8 @@ def render(scene, robot_pose, humans=np.zeros((0, 2)), cams=(ARM,)):
     depth = np.zeros((1, len(cams), H, W), np.float32)
     hit = np.zeros((1, len(cams), H, W), np.uint8)
     humans = np.asarray(humans, dtype=np.float64).reshape(1, -1, 2)
-    cast_depth_columns(np.array([0]), scene.boxes, np.array([0, len(scene.boxes)]), humans, HUMAN_RADIUS, HUMAN_ZC, HUMAN_HALF,
-                       poses, cols, rows, MAX, depth, hit)
+    cast_depth_columns(np.array([0]), scene.boxes, np.array([0, len(scene.boxes)]), humans, HUMAN_RADIUS, HUMAN_ZC,
+                       HUMAN_HALF, poses, cols, rows, MAX, depth, hit)
     return depth[0], hit[0], cols, rows, poses[0]
 
 

@@ -13,8 +13,8 @@ import sda  # noqa: F401  (registers the gymnasium id)
 import sda.checkpoint as ckpt
 from sda.checkpoint import Checkpoints, claim_run_dir, load_checkpoint
 from sda.config import EvalConfig
-from sda.eval.tables import TABLE_METRICS
 from sda.envs import make_torchrl_env
+from sda.eval.tables import TABLE_METRICS
 from sda.sim.config import make_config
 from sda.sim.simulator import SocialNavSim
 
@@ -48,9 +48,9 @@ def test_a_start_that_crashed_before_its_first_checkpoint_can_be_started_again(t
 
 
 def test_resume_without_a_checkpoint_advises_the_fresh_start_that_works(tmp_path):
-    from tests.stage_runs import config
     from sda.train.logs import RunLogger
     from sda.train.stage1 import Stage1Trainer
+    from tests.stage_runs import config
     (tmp_path / "csv").mkdir()
     trainer = Stage1Trainer(config(), tmp_path, RunLogger(tmp_path, "t", ["csv"], progress=False))
     with pytest.raises(FileNotFoundError, match="start without resume=true"):
@@ -248,9 +248,9 @@ def test_a_checkpoint_with_a_malformed_config_newer_keys_or_no_weights_says_so(t
 
 
 def test_resuming_a_stage_2_directory_as_stage_1_names_the_stage(tmp_path, stage1_run):
-    from tests.stage_runs import config, stage2
     from sda.train.logs import RunLogger
     from sda.train.stage1 import Stage1Trainer
+    from tests.stage_runs import config, stage2
     stage2(tmp_path, stage1_run, frames=64).train()
     run = tmp_path / "stage2"
     trainer = Stage1Trainer(config(), run, RunLogger(run, "again", ["csv"], progress=False))
@@ -271,7 +271,8 @@ def test_the_report_names_a_corrupt_summary_a_repeated_row_and_rows_of_other_epi
     good, other = _summary(tmp_path / "a"), _summary(tmp_path / "b", episodes=100)
     (tmp_path / "empty").mkdir()
     (tmp_path / "empty" / "summary.json").write_text("")
-    for argv, message in ((["A=" + str(tmp_path / "empty")], f"{tmp_path / 'empty' / 'summary.json'} is not valid JSON"),
+    empty = f"{tmp_path / 'empty' / 'summary.json'} is not valid JSON"
+    for argv, message in ((["A=" + str(tmp_path / "empty")], empty),
                           ([f"A={good}", f"A={good}"], "row name 'A' is given twice"),
                           ([f"A={good}", f"B={other}"], "rows were evaluated on different episodes.*A: split test, "
                                                         "2 episodes; B: split test, 100 episodes")):

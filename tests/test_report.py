@@ -54,6 +54,7 @@ def test_compute_columns_of_a_tiny_trained_run(stage1_run):
 def write_episodes(folder, values_by_metric: dict, run="r"):
     """An evaluation of one run whose episodes hold the given values (others 0)."""
     import csv
+
     from sda.eval.paired import PAIRED_METRICS
     folder.mkdir(parents=True)
     n = len(next(iter(values_by_metric.values())))
@@ -67,7 +68,8 @@ def write_episodes(folder, values_by_metric: dict, run="r"):
 
 
 def test_the_paired_test_matches_episodes_and_drops_undefined_pairs(tmp_path, capsys):
-    from sda.eval.paired import main as paired_main, paired_rows, read_episodes
+    from sda.eval.paired import main as paired_main
+    from sda.eval.paired import paired_rows, read_episodes
     nan = float("nan")
     # S: A finds in every episode, B in none of the first four: difference 0.8, paired p 0.016
     write_episodes(tmp_path / "a", {"S": [1, 1, 1, 1, 1], "FD": [1.5, 1.6, nan, 1.4, 1.5],

@@ -3,9 +3,10 @@
 import pytest
 import torch
 
-from sda.models.config import ModelConfig
 from sda.checkpoint import load_checkpoint
+from sda.models.config import ModelConfig
 from tests.stage_runs import MODEL, stage2
+
 
 def read(run, name):
     return [float(r.split(",")[1]) for r in (run / "csv" / "scalars" / f"{name}.csv").read_text().splitlines()]
@@ -107,8 +108,8 @@ def test_bad_stage2_settings_are_named(change, message):
 def test_the_adapter_can_read_the_detector_boxes_too(tmp_path, stage1_run):
     import dataclasses
 
-    from sda.eval.runner import evaluate
     from sda.config import EvalConfig
+    from sda.eval.runner import evaluate
     from tests.stage_runs import S2, SIM
     boxes = dataclasses.replace(S2, history_inputs=["perception", "bbox"])
     trainer = stage2(tmp_path, stage1_run, frames=512, stage2=boxes)
@@ -156,7 +157,8 @@ def test_every_reader_sees_a_setting_a_stage1_checkpoint_predates_as_its_legacy_
 
     def fine_tune(**changes):
         run = tmp_path / "fine_tune"
-        return Stage1Trainer(config(init_from=str(stage1_run), **changes), run, RunLogger(run, "f", ["csv"], progress=False))
+        logger = RunLogger(run, "f", ["csv"], progress=False)
+        return Stage1Trainer(config(init_from=str(stage1_run), **changes), run, logger)
 
     refused = r"transforms.traj_window: checkpoint 'current', config 'previous'"
     with pytest.raises(ValueError, match=refused):

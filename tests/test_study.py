@@ -91,7 +91,7 @@ def test_snapshots_are_weights_only_and_kept_beside_the_rotating_checkpoints(tmp
     snapshot = load_checkpoint(t.snapshots.all()[0])
     assert snapshot["frames"] == 128 and "optimizer" not in snapshot
     load_agent(t.snapshots.all()[0], "stage1")
-    with pytest.raises(ValueError, match="snapshot_every=96 is invalid: 0 \\(none\\) or a multiple of checkpoint_every"):
+    with pytest.raises(ValueError, match=r"snapshot_every=96 is invalid: 0 \(none\) or a multiple of checkpoint_every"):
         trainer(tmp_path / "bad", snapshot_every=96)
 
 
@@ -127,11 +127,11 @@ def test_the_goals_table_judges_the_issue_bar_from_seed_summaries():
 def test_evaluate_study_builds_the_table_from_finished_runs_and_keeps_evaluations(tmp_path, capsys):
     import dataclasses
 
-    from tests.stage_runs import MODEL, config, stage2
     from sda.eval.runner import read_evaluation
     from sda.train.logs import RunLogger
     from sda.train.stage1 import Stage1Trainer
     from sda.transforms.stack import TransformsConfig
+    from tests.stage_runs import MODEL, config, stage2
     run_study, evaluate_study = load_script("run_study"), load_script("evaluate_study")
     baseline = config(model=dataclasses.replace(MODEL, privileged="none"), transforms=TransformsConfig(traj_length=0),
                       snapshot_every=64)
@@ -203,10 +203,10 @@ def test_a_row_is_evaluated_with_the_sensors_its_runs_were_trained_with(tmp_path
     (evaluate.py refuses a checkpoint trained with other sensors)."""
     import dataclasses
 
-    from tests.stage_runs import MODEL, SIM, config
     from sda.train.logs import RunLogger
     from sda.train.stage1 import Stage1Trainer
     from sda.transforms.stack import TransformsConfig
+    from tests.stage_runs import MODEL, SIM, config
     evaluate_study = load_script("evaluate_study")
     run = tmp_path / "baseline_hgps_seed0"
     cameras = ["arm", "stereo_left", "stereo_right"]
@@ -221,3 +221,18 @@ def test_a_row_is_evaluated_with_the_sensors_its_runs_were_trained_with(tmp_path
                             ["env.max_steps=30", "num_envs=2"])
     summary = json.loads((tmp_path / "eval_baseline_hgps" / "summary.json").read_text())
     assert list(summary["per_run"]) == [str(run)] and summary["episodes"] == 2
+
+
+def test_the_readme_results_are_the_summary_the_study_evaluation_writes():
+    """The README's results block is generated (never typed): it equals
+    results/study/summary.md, which equals the summary of the committed evaluations."""
+    from sda.eval.report import seed_means
+    evaluate_study = load_script("evaluate_study")
+    root = evaluate_study.ROOT
+    readme = (root / "README.md").read_text()
+    block = readme.split(evaluate_study.README_START + "\n", 1)[1].split(evaluate_study.README_END, 1)[0]
+    summary = (root / "results" / "study" / "summary.md").read_text()
+    assert block == summary
+    per_run = {name: seed_means(root / "results" / "study" / f"eval_{eval_name}")
+               for name, (eval_name, _, _) in evaluate_study.ROWS.items()}
+    assert evaluate_study.summary_table(per_run) == summary

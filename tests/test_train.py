@@ -29,6 +29,7 @@ def test_one_trunk_pass_gives_the_gradients_of_separate_actor_critic_and_proximi
     the proximity loss each run the whole network; the gradients must be the same."""
     from torchrl.modules import set_recurrent_mode
     from torchrl.objectives import ClipPPOLoss
+
     from sda.models.policy import proximity_loss
     model = ModelConfig(**SMALL_MODEL, privileged="none", proximity=True)
     t = trainer(tmp_path, model=model)
@@ -244,7 +245,7 @@ def test_typed_config_names_wrong_types_and_ranges():
         make_config(reward={"collision": -10.0})
     with pytest.raises(ValueError, match="total_frames=-5 is invalid"):
         TrainConfig(total_frames=-5)
-    with pytest.raises(ValueError, match=r"total_frames=1 is invalid: at least one batch of 2048 frames \(algo.num_envs"):
+    with pytest.raises(ValueError, match=r"total_frames=1 is invalid: at least one batch of 2048 frames \(algo"):
         TrainConfig(total_frames=1)
     with pytest.raises(ValueError, match="checkpoint_every=0 is invalid"):
         TrainConfig(checkpoint_every=0)

@@ -91,7 +91,8 @@ def test_resume_without_a_checkpoint_says_so(tmp_path):
 def test_a_sweep_file_launches_one_named_run_per_row(tmp_path, launcher):
     proc = subprocess.run([sys.executable, str(ROOT / "train.py"), "-m", "+sweep=traj_encoder", "seed=0", *TINY,
                            "total_frames=64", "checkpoint_every=64", f"hydra.sweep.dir={tmp_path}",
-                           f"hydra/launcher={launcher}", *(["hydra.launcher.n_jobs=2"] if launcher == "joblib" else [])],
+                           f"hydra/launcher={launcher}",
+                           *(["hydra.launcher.n_jobs=2"] if launcher == "joblib" else [])],
                           capture_output=True, text=True, cwd=ROOT, timeout=600)
     assert proc.returncode == 0, proc.stderr
     assert ("Launching 2 jobs" if launcher == "basic" else "Joblib.Parallel(n_jobs=2") in proc.stdout + proc.stderr

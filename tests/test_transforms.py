@@ -13,8 +13,18 @@ from sda.envs import make_torchrl_env
 from sda.models.latent import LatentHold
 from sda.sim.config import make_config
 from sda.sim.raycast import HIT_HUMANOID, HIT_STATIC
-from sda.transforms import (ActuatorNoise, BoxNoise, HumanoidDetector, PreviousAction, RedwoodDepthNoise,
-                            TransformsConfig, action_history, build_transforms, make_env, trajectory_buffer)
+from sda.transforms import (
+    ActuatorNoise,
+    BoxNoise,
+    HumanoidDetector,
+    PreviousAction,
+    RedwoodDepthNoise,
+    TransformsConfig,
+    action_history,
+    build_transforms,
+    make_env,
+    trajectory_buffer,
+)
 from sda.transforms.history import to_robot_frame
 from sda.transforms.noise import redwood_noise
 
@@ -84,7 +94,7 @@ def test_trajectory_padding_at_episode_start_and_per_env_reset():
     torch.testing.assert_close(td["human_traj"][1], torch.cat(seen[-3:], dim=-1)[1])
     torch.testing.assert_close(td["action_history"][0], torch.zeros(6))
     torch.testing.assert_close(td["prev_action"][1], torch.tensor([0.4, 0.4]))
-    for t in range(2):
+    for _ in range(2):
         td = step(env, td, 0.5)
     td = env.reset(td.set("_reset", torch.tensor([[False], [True]])))
     torch.testing.assert_close(td["human_traj"][1], td["human_pos"][1].repeat(3))
@@ -100,7 +110,7 @@ def test_the_previous_window_ends_at_the_previous_step():
     torch.testing.assert_close(td["human_traj"], start.repeat(1, 3))  # as if it stood still before
     assert env.observation_spec["human_traj"].shape == (2, 6)
     seen = [start]
-    for t in range(4):
+    for _t in range(4):
         td = step(env, td, 0.1)
         seen.append(td["human_pos"].clone())
     torch.testing.assert_close(td["human_traj"], torch.cat(seen[-4:-1], dim=-1))

@@ -5,7 +5,7 @@ from tensordict.nn import TensorDictModule
 
 from sda.agents.policies import HeuristicPolicy
 from sda.envs import make_torchrl_env
-from sda.eval.video import record_policy_episode, write_video
+from sda.eval.video import record_policy_episode, write_strip, write_video
 from sda.sim.config import make_config
 from sda.sim.simulator import SocialNavSim
 
@@ -35,3 +35,13 @@ def test_video_of_a_torchrl_policy_episode(tmp_path):
         reference.step(np.full((1, 2), 0.5, dtype=np.float32))
     np.testing.assert_allclose(frames[-1].robot_pose, reference.robot_pose[0], atol=1e-9)  # the last step's pose
     assert write_video(scene, frames, tmp_path / "policy.gif").is_file()
+
+
+def test_a_frame_strip_shows_the_chosen_moments_side_by_side(tmp_path):
+    env = make_torchrl_env(1, split="test", max_steps=60)
+    scene, frames = record_policy_episode(env, HeuristicPolicy(env), episode_id=0, every=10)
+    path = write_strip(scene, frames, tmp_path / "strip.png", steps=[0, 29, 60])
+    picture = imageio.imread(path)
+    assert picture.shape[1] == 3 * 3 * 80  # three panels of 3 in at 80 dpi
+    thirds = np.split(picture[..., :3].astype(float), 3, axis=1)
+    assert np.abs(thirds[0] - thirds[2]).max() > 0  # the first and last moments differ

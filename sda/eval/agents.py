@@ -9,7 +9,7 @@ scripted agent's seed). Adding an agent is one entry here.
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 from sda.agents.policies import SCRIPTED_POLICIES
 from sda.config import EvalConfig

@@ -5,8 +5,9 @@ seeds and Welch's t-test over them (``sda.eval.report``).
 
     python -m sda.eval.paired "traj20_robot 1M=results/study/interim/A" "baseline 1M=results/study/interim/B"
 
-    python -m sda.eval.paired "boxes=results/study/eval_sda_stage2_boxes" "dagger=results/study/eval_sda_stage2_dagger" \
-        --run-a results/study/traj20_robot_stage2_boxes_seed1 --run-b results/study/traj20_robot_stage2_dagger_seed1
+    python -m sda.eval.paired "boxes=results/study/eval_sda_stage2_boxes" \
+        "dagger=results/study/eval_sda_stage2_dagger" --run-a results/study/traj20_robot_stage2_boxes_seed1 \
+        --run-b results/study/traj20_robot_stage2_dagger_seed1
 
 Episodes are matched by ``episode_id``. An evaluation of several runs (the study's, one
 per row) needs ``--run-a``/``--run-b`` to say which run's episodes to compare. A metric
@@ -75,7 +76,8 @@ def paired_table(name_a: str, name_b: str, rows: list[dict], alpha: float = 0.05
     lines = [f"| metric | {name_a} | {name_b} | difference | paired p | episodes |", "|---|---|---|---|---|---|"]
     for r in rows:
         mark = " (significant)" if r["p"] < alpha else " (not significant)"
-        lines.append(f"| {r['metric']} | {r['a']:.3f} | {r['b']:.3f} | {r['diff']:+.3f} | {r['p']:.2g}{mark} | {r['n']} |")
+        lines.append(f"| {r['metric']} | {r['a']:.3f} | {r['b']:.3f} | {r['diff']:+.3f} | {r['p']:.2g}{mark} "
+                     f"| {r['n']} |")
     return "\n".join(lines)
 
 

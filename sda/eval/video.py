@@ -17,9 +17,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from matplotlib.patches import Circle, Rectangle, Wedge  # noqa: E402
-
 import torch  # noqa: E402
+from matplotlib.patches import Circle, Rectangle, Wedge  # noqa: E402
 from torchrl.envs.utils import ExplorationType, set_exploration_type, step_mdp  # noqa: E402
 
 from sda.envs.torchrl_env import base_env  # noqa: E402
@@ -89,6 +88,26 @@ def draw_frame(ax, scene, frame: Frame, trail: np.ndarray, hfov_deg: float, max_
     ax.set_yticks([])
     seen = "target in view" if frame.target_visible else "target not in view"
     ax.set_title(f"step {frame.step}   {BEHAVIOURS[frame.behaviour]}   {seen}")
+
+
+def write_strip(scene, frames: list[Frame], path, steps: list[int], hfov_deg: float = 90.0,
+                max_depth: float = 10.0) -> Path:
+    """One picture of a few moments of an episode side by side (a PNG, small enough for a
+    README): the top-down view at the recorded frame nearest each of ``steps``, with the
+    target's trail up to it."""
+    path = Path(path)
+    recorded = np.array([f.step for f in frames])
+    chosen = [int(np.abs(recorded - s).argmin()) for s in steps]
+    trail = np.array([f.humans[0] for f in frames])
+    height = 3 * scene.size[1] / scene.size[0] + 0.5
+    fig, axes = plt.subplots(1, len(chosen), figsize=(3 * len(chosen), height), dpi=80, squeeze=False)
+    for ax, i in zip(axes[0], chosen):
+        draw_frame(ax, scene, frames[i], trail[: i + 1], hfov_deg, max_depth)
+        ax.title.set_fontsize(8)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
 
 
 def write_video(scene, frames: list[Frame], path, hfov_deg: float = 90.0, max_depth: float = 10.0,

@@ -20,7 +20,8 @@ class MixerBlock(nn.Module):
     def __init__(self, steps: int, width: int, expansion: int = 2):
         super().__init__()
         self.time_norm = nn.LayerNorm(width)
-        self.time_mlp = nn.Sequential(nn.Linear(steps, expansion * steps), nn.GELU(), nn.Linear(expansion * steps, steps))
+        self.time_mlp = nn.Sequential(nn.Linear(steps, expansion * steps), nn.GELU(),
+                                      nn.Linear(expansion * steps, steps))
         self.feature_norm = nn.LayerNorm(width)
         self.feature_mlp = nn.Sequential(nn.Linear(width, expansion * width), nn.GELU(),
                                          nn.Linear(expansion * width, width))

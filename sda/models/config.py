@@ -128,7 +128,7 @@ class ObsShape:
     action_dim: int = 2
 
     @classmethod
-    def from_specs(cls, observation_spec: Composite, action_spec: TensorSpec) -> "ObsShape":
+    def from_specs(cls, observation_spec: Composite, action_spec: TensorSpec) -> ObsShape:
         """The shapes of a (transformed) env's specs, as TorchRL's ``make_ppo_models`` reads
         them; the batch dimensions of a batched env are dropped."""
         depth = observation_spec["depth"].shape

@@ -15,8 +15,12 @@ from dataclasses import dataclass
 
 import torch
 from tensordict import TensorDictBase
-from tensordict.nn import (ProbabilisticTensorDictSequential, TensorDictModule, TensorDictModuleBase,
-                           TensorDictSequential)
+from tensordict.nn import (
+    ProbabilisticTensorDictSequential,
+    TensorDictModule,
+    TensorDictModuleBase,
+    TensorDictSequential,
+)
 from torch import nn
 from torchrl.data import Composite, Unbounded
 from torchrl.envs.transforms import TensorDictPrimer

@@ -15,8 +15,8 @@ one, humanoids ignore the robot. A humanoid has reached its waypoint once it is 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable, Optional
 
 import numpy as np
 
@@ -46,7 +46,7 @@ Avoidance = Callable[[np.ndarray, AvoidanceContext], np.ndarray]  # preferred (E
 class Humanoids:
     """Positions and plans of ``n_humans`` humanoids in each of ``num_envs`` envs."""
 
-    def __init__(self, cfg: SimConfig, num_envs: int, avoidance: Optional[Avoidance] = None):
+    def __init__(self, cfg: SimConfig, num_envs: int, avoidance: Avoidance | None = None):
         self.cfg = cfg
         self.avoidance = avoidance
         shape = (num_envs, cfg.n_humans)
@@ -94,7 +94,8 @@ class Humanoids:
             velocity = preferred
         else:
             E = len(self.pos)
-            context = AvoidanceContext(self.pos, self.velocity, robot_xy, np.zeros((E, 2)) if robot_velocity is None else robot_velocity,
+            robot_velocity = np.zeros((E, 2)) if robot_velocity is None else robot_velocity
+            context = AvoidanceContext(self.pos, self.velocity, robot_xy, robot_velocity,
                                        np.zeros((0, 5)) if boxes is None else boxes,
                                        np.zeros(E + 1, dtype=np.int64) if box_start is None else box_start, dt)
             velocity = self.avoidance(preferred, context)

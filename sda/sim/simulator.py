@@ -23,11 +23,10 @@ from sda.sim.geometry import wrap_angle
 from sda.sim.humanoids import Humanoids
 from sda.sim.navgrid import NavGrid
 from sda.sim.orca import OrcaAvoidance
-from sda.sim.raycast import (CAMERA_PRESETS, HIT_HUMANOID, MujocoDepth, camera_poses, cast_depth_columns,
-                             pixel_slopes)
+from sda.sim.raycast import CAMERA_PRESETS, HIT_HUMANOID, MujocoDepth, camera_poses, cast_depth_columns, pixel_slopes
 from sda.sim.scene import load_scene, split_size
 from sda.sim.task import SocialNavTask
-from sda.sim.world import DT, SUBSTEPS, HUMAN_HALF, HUMAN_RADIUS, HUMAN_ZC, ROBOT_RADIUS, ModelCache
+from sda.sim.world import DT, HUMAN_HALF, HUMAN_RADIUS, HUMAN_ZC, ROBOT_RADIUS, SUBSTEPS, ModelCache
 
 COLLISION_DISTANCE = ROBOT_RADIUS + HUMAN_RADIUS
 # env.human_avoidance -> how humanoids change their preferred velocity (None: they do not)

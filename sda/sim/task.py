@@ -57,7 +57,8 @@ class SocialNavTask:
         found = band & (cos_facing > cfg.facing_cos)
         collided = collided & stepped
         self.seen |= visible
-        self.reward = social_nav_reward(cfg, distance, self.prev_distance, cos_facing, forward_speed, collided) * stepped
+        reward = social_nav_reward(cfg, distance, self.prev_distance, cos_facing, forward_speed, collided)
+        self.reward = reward * stepped
         self.prev_distance = distance
         self.terminated = collided
         self.truncated = stepped & ~collided & (steps >= cfg.max_steps)

@@ -12,7 +12,6 @@ import platform
 from pathlib import Path
 
 import torch
-
 from torchrl.record.loggers import CSVLogger
 
 

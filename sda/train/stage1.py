@@ -12,14 +12,14 @@ from pathlib import Path
 
 import torch
 from tensordict import TensorDict
-from torchrl.data import LazyTensorStorage, SamplerWithoutReplacement, TensorDictReplayBuffer
 from tensordict.nn import TensorDictSequential
+from torchrl.data import LazyTensorStorage, SamplerWithoutReplacement, TensorDictReplayBuffer
 from torchrl.modules import set_recurrent_mode
 from torchrl.objectives import ClipPPOLoss
 from torchrl.objectives.value import GAE
 
-from sda.config import TrainConfig
 from sda.checkpoint import STRUCTURAL, check_compatible
+from sda.config import TrainConfig
 from sda.models.loading import env_shapes, load_agent
 from sda.models.policy import build_agent, proximity_loss
 from sda.train.distributed import Ranks, average_gradients
