@@ -17,6 +17,8 @@ seed: 0
 device: cpu
 
 hydra:
+  job:
+    name: train  # the log file: train.log, whichever command started the run
   help:
     app_name: sda-train
     template: |-

@@ -10,6 +10,8 @@ env:
   split: test
 
 hydra:
+  job:
+    name: evaluate  # the log file: evaluate.log, whichever command started the run
   help:
     app_name: sda-eval
     template: |-
