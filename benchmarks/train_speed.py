@@ -4,8 +4,9 @@ to scale, in one run, each with its ratio to one process.
 
     python benchmarks/train_speed.py [--frames 40960] [--only one,ddp]
     python benchmarks/train_speed.py --only one --exp proximity --threads 1
+    python benchmarks/train_speed.py --only one algo.num_envs=32 algo.rollout_steps=64   # any overrides, every row
 
-Rows (``+exp=traj20`` unless ``--exp`` names another row of conf/exp, 32 sub-envs x 64
+Rows (``+exp=traj20`` unless ``--exp`` names another row of conf/exp, 64 sub-envs x 32
 steps per batch, a checkpoint every quarter):
   one          one process, every core (the default collector)
   multi_sync   algo.collector=multi_sync algo.workers=2: TorchRL's MultiSyncCollector
@@ -18,11 +19,13 @@ steps per batch, a checkpoint every quarter):
   distributed  algo.collector=distributed algo.workers=2: TorchRL's DistributedCollector
   ddp          torchrun --nproc_per_node=2: two DD-PPO ranks (gloo), half the cores each
   stage2       the adapter (stage 2) on a tiny stage-1 run made first (untimed)
-Worker and rank rows keep the frames per batch of ``one`` (16 sub-envs per worker or
+Worker and rank rows keep the frames per batch of ``one`` (32 sub-envs per worker or
 rank), so every row learns from the same batch size. Each row also prints the median
 milliseconds per batch of collection and of training inside the loop (from the run's
 ``time/`` logs, first batch left out), which the machine's noise moves less than the
-wall time. Run it on an idle machine; the last line is one JSON object of frames/s per row.
+wall time. The header names the CPU, torch's CPU capability and the precision
+``model.cnn_precision=auto`` picks on it; the closing advice names the fastest row that was
+measured. Run it on an idle machine; the last line is one JSON object of frames/s per row.
 """
 
 from __future__ import annotations
@@ -37,8 +40,11 @@ import time
 from pathlib import Path
 
 import numpy as np
+import torch
 
 from sda.eval.plots import read_curve
+from sda.models.encoders import compute_dtype
+from sda.train.logs import machine_description
 
 ROOT = Path(__file__).resolve().parents[1]
 CORES = os.cpu_count() or 1
@@ -48,11 +54,11 @@ HALF = max(CORES // 2, 1)
 # name -> (launcher, overrides): every row trains +exp=traj20 for the same frames
 ROWS = {
     "one": (TRAIN, [f"threads={CORES}"]),
-    "multi_sync": (TRAIN, [f"threads={CORES}", "algo.collector=multi_sync", "algo.workers=2", "algo.num_envs=16"]),
+    "multi_sync": (TRAIN, [f"threads={CORES}", "algo.collector=multi_sync", "algo.workers=2", "algo.num_envs=32"]),
     "overlapped": (TRAIN, [f"threads={CORES}", "algo.collector=overlapped"]),
-    "overlapped2": (TRAIN, [f"threads={CORES}", "algo.collector=overlapped", "algo.workers=2", "algo.num_envs=16"]),
-    "distributed": (TRAIN, [f"threads={CORES}", "algo.collector=distributed", "algo.workers=2", "algo.num_envs=16"]),
-    "ddp": (TORCHRUN, [f"threads={HALF}", "algo.num_envs=16"]),
+    "overlapped2": (TRAIN, [f"threads={CORES}", "algo.collector=overlapped", "algo.workers=2", "algo.num_envs=32"]),
+    "distributed": (TRAIN, [f"threads={CORES}", "algo.collector=distributed", "algo.workers=2", "algo.num_envs=32"]),
+    "ddp": (TORCHRUN, [f"threads={HALF}", "algo.num_envs=32"]),
     "stage2": (TRAIN, [f"threads={CORES}", "stage=2"]),
 }
 BF16 = ["model.cnn_precision=bfloat16"]
@@ -84,6 +90,7 @@ def main():
     parser.add_argument("--exp", default="traj20", help="the conf/exp row every run trains (stage2 needs a latent)")
     parser.add_argument("--threads", type=int, default=None,
                         help="torch threads of the one-process rows (default: every core; the study's lanes use 1)")
+    parser.add_argument("overrides", nargs="*", help="train.py overrides given to every row")
     args = parser.parse_args()
     rows = args.only.split(",")
     unknown = sorted(set(rows) - set(ROWS))
@@ -92,7 +99,12 @@ def main():
     if not (ROOT / "conf" / "exp" / f"{args.exp}.yaml").is_file():
         parser.error(f"--exp {args.exp}: no conf/exp/{args.exp}.yaml")
     common = [f"+exp={args.exp}", "logger=csv", "logger.progress=false", f"total_frames={args.frames}",
-              f"checkpoint_every={args.frames // 4}"]
+              f"checkpoint_every={args.frames // 4}", *args.overrides]
+    auto = compute_dtype("auto", torch.device("cpu")) or torch.float32
+    print(f"{machine_description()}; torch CPU capability {torch.backends.cpu.get_cpu_capability()}; "
+          f"model.cnn_precision=auto computes in {auto}; "
+          f"ATEN_CPU_CAPABILITY={os.environ.get('ATEN_CPU_CAPABILITY', '')} "
+          f"ONEDNN_MAX_CPU_ISA={os.environ.get('ONEDNN_MAX_CPU_ISA', '')}", flush=True)
     fps = {}
     with tempfile.TemporaryDirectory() as tmp:
         for name in rows:
@@ -102,7 +114,7 @@ def main():
             if name.startswith("stage2"):  # its stage-1 run shares the row's model settings
                 stage1 = f"{tmp}/{name}_stage1"
                 timed([*TRAIN, f"+exp={args.exp}", "logger=csv", "total_frames=2048", "checkpoint_every=2048",
-                       *[o for o in overrides if o != "stage=2"], f"hydra.run.dir={stage1}"])
+                       *args.overrides, *[o for o in overrides if o != "stage=2"], f"hydra.run.dir={stage1}"])
                 overrides = [*overrides, f"stage1_checkpoint={stage1}"]
             seconds = timed([*launcher, *common, *overrides, f"hydra.run.dir={tmp}/{name}"])
             fps[name] = args.frames / seconds
@@ -110,7 +122,12 @@ def main():
             collect, train = in_loop_ms(Path(tmp) / name)
             print(f"{name:12s} {fps[name]:7.0f} frames/s ({seconds:.1f} s wall){ratio}; per batch in the loop: "
                   f"collect {collect:.0f} ms, train {train:.0f} ms  [{' '.join(overrides)}]", flush=True)
-    print(f"{args.frames} frames per row of +exp={args.exp}, {CORES} cores")
+    print(f"{args.frames} frames per row of +exp={args.exp} {' '.join(args.overrides)}, {CORES} cores")
+    stage1_rows = {name: value for name, value in fps.items() if not name.startswith("stage2")}
+    if len(stage1_rows) > 1:
+        best = max(stage1_rows, key=stage1_rows.get)
+        print(f"fastest stage-1 setting measured on this CPU: {best} ({' '.join(ROWS[best][1])}), "
+              f"{stage1_rows[best]:.0f} frames/s")
     print(json.dumps({name: round(value, 1) for name, value in fps.items()}))
 
 

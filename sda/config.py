@@ -43,14 +43,17 @@ class PPOConfig(CheckedConfig):
 
     section = "algo"
 
-    num_envs: int = 32  # sub-envs per collector worker, stepped as one batch
+    # 64 x 32 steps: twice the sub-envs per forward of the 32 x 64 the study trained with, the
+    # same 2,048 frames per batch: 1.3x the frames/s on an AVX2 CPU, learning no worse per
+    # frame (docs/benchmarks.md)
+    num_envs: int = 64  # sub-envs per collector worker, stepped as one batch
     workers: int = 1  # collector processes (collector=multi_sync, overlapped or distributed)
     collector: str = "sync"  # "sync": one TorchRL Collector in this process; "multi_sync": MultiSyncCollector;
     # "overlapped": MultiAsyncCollector, workers collect while the learner trains (policy lag, inexact resume);
     # "distributed": TorchRL's DistributedCollector, workers joined to this learner by torch.distributed
     launcher: str = "mp"  # collector=distributed: "mp" (this machine) or "submitit" (SLURM jobs)
     slurm: dict = field(default_factory=dict)  # collector=distributed, launcher=submitit: submitit's executor settings
-    rollout_steps: int = 64  # steps per sub-env per batch: frames_per_batch = envs * workers * steps
+    rollout_steps: int = 32  # steps per sub-env per batch: frames_per_batch = envs * workers * steps
     epochs: int = 2  # passes over each batch
     minibatches: int = 2  # each a set of whole sub-env sequences (the LSTM needs them)
     lr: float = 2.5e-4  # Adam learning rate

@@ -6,6 +6,14 @@
 total_frames: 5120000
 checkpoint_every: 204800
 snapshot_every: 1024000
+# The batch shape and CNN the study trained with (the defaults before they became
+# 64 sub-envs x 32 steps and 4/8 channels): its runs resume and feed stage 2 unchanged.
+algo:
+  num_envs: 32
+  rollout_steps: 64
+model:
+  cnn_channels: 8
+  cnn_precision: float32
 logger:
   backends: [csv]
   progress: false

@@ -9,6 +9,14 @@ stage: 2
 stage1_checkpoint: results/study/${exp_name}_seed${seed}
 total_frames: 1024000
 checkpoint_every: 102400
+# The batch shape and CNN the study trained with (the defaults before they became
+# 64 sub-envs x 32 steps and 4/8 channels): its runs resume and feed stage 2 unchanged.
+algo:
+  num_envs: 32
+  rollout_steps: 64
+model:
+  cnn_channels: 8
+  cnn_precision: float32
 logger:
   backends: [csv]
   progress: false

@@ -35,7 +35,7 @@ class ModelConfig(CheckedConfig):
     traj_encoder: str = "mlp"  # mu: a key of sda.models.encoders.TRAJ_ENCODERS
     latent_dim: int = 128  # size of z
     traj_hidden: int = 256  # hidden width of mu
-    cnn_channels: int = 8  # first conv width; the second is twice that
+    cnn_channels: int = 4  # first conv width; the second is twice that (the study's runs: 8)
     perception_dim: int = 128  # perception feature size (also what the stage-2 adapter sees)
     # dtype the perception CNN computes in: a key of sda.models.encoders.PRECISIONS ("auto":
     # bfloat16 where the device computes it natively (AMX, AVX512-BF16, CUDA), else float32;
