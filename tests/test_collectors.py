@@ -8,6 +8,8 @@ from sda.config import PPOConfig
 from sda.train.distributed import Ranks
 from tests.test_train import read_curve, trainer
 
+pytestmark = pytest.mark.slow  # trains, learns or starts processes: not in the quick loop
+
 
 def largest_log_ratio(t, data) -> float:
     """max |log pi_learner(a) - log pi_collector(a)| over a batch: 0 (to float precision)

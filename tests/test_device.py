@@ -15,6 +15,7 @@ DEVICE = "cuda" if torch.cuda.is_available() else "cpu"
 on_cuda = pytest.mark.skipif(DEVICE != "cuda", reason="CUDA-specific: no GPU on this machine")
 
 
+@pytest.mark.slow
 def test_stage1_stage2_and_their_evaluation_run_with_the_networks_on_the_device(tmp_path):
     run = tmp_path / "stage1"
     first = Stage1Trainer(config(device=DEVICE, total_frames=128), run, RunLogger(run, "s1", ["csv"], progress=False))

@@ -7,6 +7,10 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
+pytestmark = pytest.mark.slow  # trains, learns or starts processes: not in the quick loop
+
 ROOT = Path(__file__).resolve().parents[1]
 TINY = ["+exp=traj5", "env=easy", "logger=csv", "logger.progress=false", "algo.num_envs=4", "algo.rollout_steps=16",
         "algo.minibatches=2", "model.hidden_size=32", "model.cnn_channels=4", "model.perception_dim=32", "threads=1",

@@ -60,6 +60,7 @@ def test_fidelity_by_behaviour_on_hand_made_latents():
     assert np.isclose(scores["Follow"]["cosine"], 0.0) and np.isclose(scores["Follow"]["mse"], (1.44 + 2.56) / 4)
 
 
+@pytest.mark.slow
 def test_a_tiny_stage2_run_acting_with_z_hat_or_with_the_true_z(tmp_path, stage1_run):
     trainer = stage2(tmp_path, stage1_run, frames=512)
     trainer.train()

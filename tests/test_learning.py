@@ -13,6 +13,8 @@ from sda.train.logs import RunLogger
 from sda.train.stage1 import Stage1Trainer
 from sda.transforms.stack import TransformsConfig, make_env
 
+pytestmark = pytest.mark.slow  # trains, learns or starts processes: not in the quick loop
+
 
 @torch.no_grad()
 def finished_episodes(env, policy=None, steps: int = 1000, deterministic: bool = True) -> dict:

@@ -12,6 +12,7 @@ def read(run, name):
     return [float(r.split(",")[1]) for r in (run / "csv" / "scalars" / f"{name}.csv").read_text().splitlines()]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("precision", ["float32", "bfloat16"])
 def test_adapter_learns_z_and_stage1_weights_stay_bit_identical(tmp_path, stage1_run, precision):
     """Also with the adapter computing in bfloat16 (``stage2.adapter_precision``)."""
@@ -46,6 +47,7 @@ def test_stage1_checkpoint_problems_are_named(tmp_path, stage1_run):
         stage2(tmp_path, stage1_run, model=other)
 
 
+@pytest.mark.slow
 def test_stage2_resume_restores_the_adapter(tmp_path, stage1_run):
     trainer = stage2(tmp_path, stage1_run, frames=512)
     trainer.train()
@@ -76,6 +78,7 @@ def test_relative_loss_weighs_a_near_and_a_far_latent_alike():
     assert LOSSES["mse"](z_hat, z).item() == pytest.approx((900 + 0.09) / 4)  # the far one is all of it
 
 
+@pytest.mark.slow
 def test_expert_share_collects_with_the_true_z_in_some_sub_envs_and_deploys_without_it(tmp_path, stage1_run):
     import dataclasses
 
@@ -105,6 +108,7 @@ def test_bad_stage2_settings_are_named(change, message):
         Stage2Config(**change)
 
 
+@pytest.mark.slow
 def test_the_adapter_can_read_the_detector_boxes_too(tmp_path, stage1_run):
     import dataclasses
 
@@ -127,6 +131,7 @@ def test_the_adapter_can_read_the_detector_boxes_too(tmp_path, stage1_run):
         stage2(tmp_path, stage1_run, frames=1024).resume()  # the default adapter cannot resume this run
 
 
+@pytest.mark.slow
 def test_a_checkpoint_from_before_a_setting_resumes_as_its_default(tmp_path, stage1_run):
     from sda.checkpoint import Checkpoints
     trainer = stage2(tmp_path, stage1_run, frames=512)

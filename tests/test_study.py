@@ -124,6 +124,7 @@ def test_the_goals_table_judges_the_issue_bar_from_seed_summaries():
     assert "Baseline" in evaluate_study.goals_table({"SDA S2": rows["SDA S2"]})  # names what is missing
 
 
+@pytest.mark.slow
 def test_evaluate_study_builds_the_table_from_finished_runs_and_keeps_evaluations(tmp_path, capsys):
     import dataclasses
 
@@ -148,7 +149,7 @@ def test_evaluate_study_builds_the_table_from_finished_runs_and_keeps_evaluation
     assert "Baseline+Proximity: left out, unfinished" in out and out.count("evaluating") == 4
     for row in ("Baseline", "SDA S1 (GT traj)", "no adaptation", "SDA S2"):
         assert row in table
-    assert (tmp_path / "table.md").read_text() == table and "The issue's goals" in table
+    assert (tmp_path / "table.md").read_text() == table and "The study's goals" in table
     stage1_means = json.loads((tmp_path / "eval_sda_stage1" / "summary.json").read_text())["per_run"]
     seed0 = next(iter(stage1_means.values()))
     assert f"| SDA S1 (GT traj) | traj20_robot_seed0 | {seed0['S']:.2f} | {seed0['SPS']:.2f} |" in table
@@ -198,6 +199,7 @@ def test_only_the_study_settings_write_to_the_committed_results():
         assert evaluate_study.held_settings(folder) == evaluate_study.settings_of(100), folder
 
 
+@pytest.mark.slow
 def test_a_row_is_evaluated_with_the_sensors_its_runs_were_trained_with(tmp_path):
     """The hGPS Baseline sees three cameras; the test env of its evaluation gets them
     (evaluate.py refuses a checkpoint trained with other sensors)."""

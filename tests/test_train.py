@@ -218,6 +218,7 @@ def test_proximity_heads_train_inside_the_ppo_update(tmp_path):
     assert not torch.equal(before, t.agent.modules["proximity"].risk.weight)
 
 
+@pytest.mark.slow
 def test_two_collector_workers_train_and_resume_on_the_same_curve(tmp_path):
     algo = PPOConfig(num_envs=2, workers=2, collector="multi_sync", rollout_steps=16)
     whole = trainer(tmp_path / "whole", frames=128, algo=algo)

@@ -26,6 +26,7 @@ def curve(run_dir, name):
     return (Path(run_dir) / "csv" / "scalars" / f"{name}.csv").read_text().splitlines()
 
 
+@pytest.mark.slow
 def test_evaluate_prints_the_metrics_table_and_writes_episodes(tmp_path):
     proc = run("evaluate.py", "episodes=3", "num_envs=3", "env.max_steps=200", "videos=[2]", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
@@ -37,6 +38,7 @@ def test_evaluate_prints_the_metrics_table_and_writes_episodes(tmp_path):
     assert all(float(r["episode_steps"]) <= 200 for r in rows)
 
 
+@pytest.mark.slow
 def test_entry_points_reject_bad_config(tmp_path):
     proc = run("evaluate.py", "envv.split=val", cwd=tmp_path)
     assert proc.returncode != 0 and "Key 'envv' not in 'EvalConfig'" in proc.stderr
@@ -52,6 +54,7 @@ def test_entry_points_reject_bad_config(tmp_path):
     assert proc.returncode != 0 and "traj_encoder" in proc.stderr
 
 
+@pytest.mark.slow
 def test_train_writes_curves_and_checkpoints(tmp_path):
     proc = run("train.py", "+exp=traj5", *TINY, "total_frames=128", "checkpoint_every=64", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
@@ -63,6 +66,7 @@ def test_train_writes_curves_and_checkpoints(tmp_path):
     assert [r.split(",")[0] for r in curve(tmp_path, "train/loss_objective")] == ["64", "128"]  # untouched
 
 
+@pytest.mark.slow
 def test_killed_run_resumes_on_the_same_curve(tmp_path):
     args = ["+exp=traj5", *TINY, "total_frames=512", "checkpoint_every=128", "seed=3"]
     whole = tmp_path / "whole"
@@ -82,11 +86,13 @@ def test_killed_run_resumes_on_the_same_curve(tmp_path):
         assert curve(cut, name) == curve(whole, name), name
 
 
+@pytest.mark.slow
 def test_resume_without_a_checkpoint_says_so(tmp_path):
     proc = run("train.py", *TINY, "resume=true", cwd=tmp_path)
     assert proc.returncode != 0 and "no checkpoint under" in proc.stderr
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("launcher", ["basic", "joblib"])
 def test_a_sweep_file_launches_one_named_run_per_row(tmp_path, launcher):
     proc = subprocess.run([sys.executable, str(ROOT / "train.py"), "-m", "+sweep=traj_encoder", "seed=0", *TINY,

@@ -23,7 +23,7 @@ from tqdm import tqdm
 from sda.checkpoint import resolve_checkpoint
 from sda.config import EvalConfig
 from sda.eval.agents import AGENTS, TRAINED_AGENTS
-from sda.eval.report import read_summary
+from sda.eval.runner import read_summary
 from sda.models.loading import load_agent
 from sda.sim.config import make_config
 

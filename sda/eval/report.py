@@ -15,9 +15,9 @@ marks a significant difference from the reference row (Welch's t-test, p < 0.05)
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
+from sda.eval.runner import read_summary
 from sda.eval.tables import TABLE_METRICS, comparison_table
 
 # The paper's Table 1 (ICLR 2025), mean over training seeds as published (ES of the
@@ -43,20 +43,6 @@ def parse_row(spec: str) -> tuple[str, Path]:
     if not summary.is_file():
         raise FileNotFoundError(f"row {name!r}: {summary} does not exist (run evaluate.py into {folder} first)")
     return name, Path(folder)
-
-
-def read_summary(folder: Path) -> dict:
-    """An evaluation's ``summary.json``, or an error that names the file and what is wrong."""
-    path = Path(folder) / "summary.json"
-    try:
-        summary = json.loads(path.read_text())
-    except json.JSONDecodeError as err:
-        raise ValueError(f"{path} is not valid JSON ({'empty' if not path.read_text().strip() else err}): "
-                         "evaluate into that directory again") from None
-    missing = [k for k in ("per_run", "split", "episodes") if not isinstance(summary, dict) or k not in summary]
-    if missing:
-        raise ValueError(f"{path} is not an evaluate.py summary (it lacks {missing})")
-    return summary
 
 
 def seed_means(folder: Path) -> dict[str, dict]:

@@ -113,6 +113,20 @@ def read_evaluation(folder: Path) -> tuple[list[dict], dict]:
     return rows, json.loads((Path(folder) / "summary.json").read_text())
 
 
+def read_summary(folder: Path) -> dict:
+    """An evaluation's ``summary.json``, or an error that names the file and what is wrong."""
+    path = Path(folder) / "summary.json"
+    try:
+        summary = json.loads(path.read_text())
+    except json.JSONDecodeError as err:
+        raise ValueError(f"{path} is not valid JSON ({'empty' if not path.read_text().strip() else err}): "
+                         "evaluate into that directory again") from None
+    missing = [k for k in ("per_run", "split", "episodes") if not isinstance(summary, dict) or k not in summary]
+    if missing:
+        raise ValueError(f"{path} is not an evaluate.py summary (it lacks {missing})")
+    return summary
+
+
 def _number_or_text(value: str) -> float | str:
     try:
         return float(value)
