@@ -13,6 +13,7 @@ steps per batch, a checkpoint every quarter):
   overlapped   algo.collector=overlapped: one worker collects while the learner trains
                (TorchRL's MultiAsyncCollector; the policy lags by one or two updates)
   overlapped2  the same with algo.workers=2
+  one_fp32     one with model.cnn_precision=float32 (``one`` runs the default, auto)
   *_bf16       the row before the suffix with model.cnn_precision=bfloat16 (the perception
                CNN under bfloat16 autocast: pays on CPUs with AMX/AVX512-BF16), and for
                stage2_bf16 also stage2.adapter_precision=bfloat16
@@ -62,6 +63,7 @@ ROWS = {
     "stage2": (TRAIN, [f"threads={CORES}", "stage=2"]),
 }
 BF16 = ["model.cnn_precision=bfloat16"]
+ROWS["one_fp32"] = (TRAIN, [*ROWS["one"][1], "model.cnn_precision=float32"])  # auto (the default) against both
 ROWS.update({f"{name}_bf16": (ROWS[name][0], [*ROWS[name][1], *BF16]) for name in ("one", "overlapped", "overlapped2")})
 ROWS["stage2_bf16"] = (TRAIN, [*ROWS["stage2"][1], *BF16, "stage2.adapter_precision=bfloat16"])
 
