@@ -28,7 +28,9 @@ RUN --mount=type=secret,id=pip_cert \
  && pip install --no-cache-dir -q -c constraints.txt $deps \
  && rm -rf .whl
 COPY . .
-RUN pip install --no-cache-dir -q --no-deps -c constraints.txt . && rm -rf build .whl
+RUN --mount=type=secret,id=pip_cert \
+    if [ -s /run/secrets/pip_cert ]; then export PIP_CERT=/run/secrets/pip_cert; fi \
+ && pip install --no-cache-dir -q --no-deps -c constraints.txt . && rm -rf build .whl
 RUN useradd --create-home sda
 USER sda
 WORKDIR /home/sda

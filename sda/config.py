@@ -18,13 +18,13 @@ import math
 import os
 import time
 from dataclasses import dataclass, field
-from pathlib import Path
 
 from hydra.core.config_store import ConfigStore
 from omegaconf import DictConfig, OmegaConf
 
 from sda.config_checks import CheckedConfig
 from sda.models.config import ModelConfig, Stage2Config
+from sda.resources import config_dirs
 from sda.sim.config import SimConfig
 from sda.transforms.stack import TransformsConfig
 
@@ -276,18 +276,6 @@ def launcher_jobs() -> int:
     launcher = HydraConfig.get().launcher
     jobs = launcher.get("n_jobs", 1) if hasattr(launcher, "get") else 1
     return jobs if isinstance(jobs, int) and jobs > 0 else (os.cpu_count() or 1)
-
-
-def config_dirs() -> tuple[Path, Path]:
-    """The Hydra config folder and the sweep files: a checkout's top-level ``conf/`` and
-    ``sweeps/`` (where the design keeps them, edited in place), else the copies an
-    installed wheel carries inside the package (``sda/conf``, ``sda/sweeps``: pyproject.toml
-    maps them there at build time), so the commands run from any directory."""
-    checkout = Path(__file__).resolve().parents[1]
-    if (checkout / "conf" / "config.yaml").is_file() and (checkout / "sweeps").is_dir():
-        return checkout / "conf", checkout / "sweeps"
-    package = Path(__file__).resolve().parent
-    return package / "conf", package / "sweeps"
 
 
 def register_configs():

@@ -23,9 +23,10 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
 from sda.checkpoint import claim_run_dir, log_files_checked
-from sda.config import apply_threads, config_dirs, eval_config, launcher_jobs, register_configs
+from sda.config import apply_threads, eval_config, launcher_jobs, register_configs
 from sda.eval.runner import EVALUATION_FILES, evaluate, record_videos, write_evaluation
 from sda.eval.tables import metrics_table
+from sda.resources import config_dirs
 
 log = logging.getLogger(__name__)
 register_configs()

@@ -15,12 +15,9 @@ import csv
 from collections import Counter
 from pathlib import Path
 
-import matplotlib
+from matplotlib.figure import Figure  # drawn without pyplot: no global backend is touched
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-
-from sda.sim.failures import FAILURE_CAUSES  # noqa: E402
+from sda.sim.failures import FAILURE_CAUSES
 
 CAUSES = [c for c in FAILURE_CAUSES if c != "none"]
 PAPER_SHARES = {"constrained_movement": 0.28, "blind_spot": 0.25, "not_found": 0.22, "moving_backwards": 0.22,
@@ -52,7 +49,8 @@ def table(evaluations: dict[str, tuple[dict, int]]) -> str:
 
 
 def bar_chart(evaluations: dict[str, tuple[dict, int]], path: Path) -> Path:
-    fig, ax = plt.subplots(figsize=(8, 3.5), dpi=100)
+    fig = Figure(figsize=(8, 3.5), dpi=100)
+    ax = fig.subplots()
     series = {**{n: s for n, (s, _) in evaluations.items()}, "paper": {c: PAPER_SHARES.get(c, 0.0) for c in CAUSES}}
     width = 0.8 / len(series)
     for i, (name, values) in enumerate(series.items()):
@@ -63,7 +61,6 @@ def bar_chart(evaluations: dict[str, tuple[dict, int]], path: Path) -> Path:
     ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path)
-    plt.close(fig)
     return Path(path)
 
 

@@ -32,28 +32,25 @@ import argparse
 import json
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+import torch
+from matplotlib.figure import Figure  # drawn without pyplot: no global backend is touched
+from sklearn.linear_model import LogisticRegression, Ridge
+from sklearn.manifold import TSNE
+from sklearn.metrics import r2_score, silhouette_score
+from sklearn.model_selection import GroupShuffleSplit, train_test_split
+from sklearn.pipeline import make_pipeline
+from sklearn.preprocessing import StandardScaler
+from torchrl.envs.utils import ExplorationType, set_exploration_type
+from tqdm import tqdm
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import torch  # noqa: E402
-from sklearn.linear_model import LogisticRegression, Ridge  # noqa: E402
-from sklearn.manifold import TSNE  # noqa: E402
-from sklearn.metrics import r2_score, silhouette_score  # noqa: E402
-from sklearn.model_selection import GroupShuffleSplit, train_test_split  # noqa: E402
-from sklearn.pipeline import make_pipeline  # noqa: E402
-from sklearn.preprocessing import StandardScaler  # noqa: E402
-from torchrl.envs.utils import ExplorationType, set_exploration_type  # noqa: E402
-from tqdm import tqdm  # noqa: E402
-
-from sda.envs.torchrl_env import base_env  # noqa: E402
-from sda.models.config import ACT_WITH  # noqa: E402
-from sda.models.loading import load_agent  # noqa: E402
-from sda.models.stage2 import build_stage2_agent  # noqa: E402
-from sda.sim.config import make_config  # noqa: E402
-from sda.sim.metrics import BEHAVIOURS  # noqa: E402
-from sda.transforms.stack import make_env  # noqa: E402
+from sda.envs.torchrl_env import base_env
+from sda.models.config import ACT_WITH
+from sda.models.loading import load_agent
+from sda.models.stage2 import build_stage2_agent
+from sda.sim.config import make_config
+from sda.sim.metrics import BEHAVIOURS
+from sda.transforms.stack import make_env
 
 MAX_POINTS = 2000  # t-SNE and the silhouette are quadratic in the points: a fixed subsample
 
@@ -117,7 +114,8 @@ def embed(latents: np.ndarray, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
 
 
 def plot(embedding: np.ndarray, labels: np.ndarray, path: Path, title: str) -> Path:
-    fig, ax = plt.subplots(figsize=(5, 5), dpi=100)
+    fig = Figure(figsize=(5, 5), dpi=100)
+    ax = fig.subplots()
     for k, name in enumerate(BEHAVIOURS):
         chosen = labels == k
         if chosen.any():
@@ -128,7 +126,6 @@ def plot(embedding: np.ndarray, labels: np.ndarray, path: Path, title: str) -> P
     ax.legend(markerscale=3)
     fig.tight_layout()
     fig.savefig(path)
-    plt.close(fig)
     return Path(path)
 
 

@@ -13,11 +13,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import numpy as np
+from matplotlib.figure import Figure  # drawn without pyplot: no global backend is touched
 
 PANELS = ("episode/S", "episode/F", "episode/SPS", "episode/CR", "episode/ES", "episode/return",
           "episode/first_encounter_step", "train/explained_variance", "time/frames_per_s")
@@ -41,7 +38,8 @@ def smooth(values: np.ndarray, window: int) -> np.ndarray:
 
 
 def plot_run(run_dir: Path, out: Path, window: int = 20) -> Path:
-    fig, axes = plt.subplots(3, 3, figsize=(13, 9))
+    fig = Figure(figsize=(13, 9))
+    axes = fig.subplots(3, 3)
     for ax, name in zip(axes.flat, PANELS):
         x, y = read_curve(run_dir, name)
         if len(x):
@@ -52,7 +50,6 @@ def plot_run(run_dir: Path, out: Path, window: int = 20) -> Path:
     fig.suptitle(str(run_dir))
     fig.tight_layout()
     fig.savefig(out, dpi=80)
-    plt.close(fig)
     return out
 
 
@@ -62,7 +59,8 @@ COMPARE_PANELS = (("episode/first_encounter_step", "first-encounter step"),
 
 def compare_runs(run_dirs: list[Path], out: Path, window: int = 20) -> Path:
     """First-encounter step and following distance over training, one line per run."""
-    fig, axes = plt.subplots(1, len(COMPARE_PANELS), figsize=(12, 4))
+    fig = Figure(figsize=(12, 4))
+    axes = fig.subplots(1, len(COMPARE_PANELS))
     for ax, (name, title) in zip(axes, COMPARE_PANELS):
         for run in run_dirs:
             x, y = read_curve(run, name)
@@ -73,7 +71,6 @@ def compare_runs(run_dirs: list[Path], out: Path, window: int = 20) -> Path:
         ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(out, dpi=80)
-    plt.close(fig)
     return out
 
 

@@ -19,7 +19,8 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
 from sda.checkpoint import claim_run_dir
-from sda.config import apply_threads, config_dirs, launcher_jobs, register_configs, train_config
+from sda.config import apply_threads, launcher_jobs, register_configs, train_config
+from sda.resources import config_dirs
 from sda.train.distributed import close, init_ranks, same_on_all_ranks
 from sda.train.logs import RunLogger, write_run_info
 from sda.train.segments import run_training
