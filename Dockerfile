@@ -15,7 +15,7 @@ ARG BASE=python:3.11-slim
 FROM ${BASE}
 ARG TORCH=torch==2.13.0
 ARG TORCH_INDEX=
-ENV VIRTUAL_ENV=/venv PATH=/venv/bin:$PATH PYTHONUNBUFFERED=1 MPLBACKEND=Agg
+ENV VIRTUAL_ENV=/venv PATH=/venv/bin:$PATH PYTHONUNBUFFERED=1
 RUN python3 -m venv /venv
 WORKDIR /opt/sda
 COPY pyproject.toml constraints.txt ./

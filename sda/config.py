@@ -33,8 +33,8 @@ log = logging.getLogger(__name__)
 # algo.collector; the classes: sda.train.segments.COLLECTORS
 COLLECTOR_NAMES = ("sync", "multi_sync", "overlapped", "distributed")
 LAUNCHERS = ("mp", "submitit", "submitit_delayed")  # algo.launcher: how collector=distributed starts its workers
-LOGGER_BACKENDS = ("csv", "wandb")
-WANDB_MODES = ("offline", "online", "disabled")
+LOGGER_BACKENDS = ("csv", "wandb", "tensorboard")
+WANDB_MODES = ("offline", "online", "disabled", "")  # "": WANDB_MODE from the environment, else offline
 
 
 @dataclass
@@ -100,7 +100,9 @@ class LoggerConfig(CheckedConfig):
 
     backends: list[str] = field(default_factory=lambda: ["csv", "wandb"])  # CSV always works offline
     project: str = "sda"  # wandb project
-    wandb_mode: str = "offline"  # offline by default: no account or network needed
+    # the config decides; "" leaves it to the environment's WANDB_MODE, else offline (no
+    # account or network needed). conf/logger/offline.yaml, the default group, says offline.
+    wandb_mode: str = ""
     progress: bool = True  # a tqdm bar with frames/s and ETA
 
     def validate(self):

@@ -280,3 +280,30 @@ def test_auto_precision_is_bfloat16_only_where_the_device_computes_it_natively(m
     assert encoders.compute_dtype("bfloat16", torch.device("cpu")) == torch.bfloat16
     encoders.native_bfloat16.cache_clear()
     assert ModelConfig().cnn_precision == "auto"
+
+
+def test_a_resumed_run_keeps_its_wandb_run_and_the_config_decides_the_mode(tmp_path, monkeypatch):
+    """wandb offline: the run id is kept in the run directory, so a second logger there (a
+    resume) continues the same wandb run; WANDB_MODE only fills in an unset mode."""
+    from sda.train.logs import WANDB_ID_FILE, RunLogger
+    monkeypatch.setenv("WANDB_MODE", "disabled")  # the config's "offline" must win
+    first = RunLogger(tmp_path, "w", ["csv", "wandb"], wandb_mode="offline", progress=False, group="g", tags=["t"])
+    run = first.loggers[1].experiment
+    first_id, first_mode = run.id, run.settings.mode
+    first.log({"x": 1.0}, 64)
+    first.close()
+    again = RunLogger(tmp_path, "w", ["csv", "wandb"], wandb_mode="offline", progress=False, group="g")
+    assert again.loggers[1].experiment.id == first_id == (tmp_path / WANDB_ID_FILE).read_text().strip()
+    assert first_mode == "offline" and run.group == "g" and list(run.tags) == ["t"]
+    again.close()
+    unset = RunLogger(tmp_path / "unset", "w", ["csv", "wandb"], wandb_mode="", progress=False)
+    assert unset.loggers[1].experiment.settings.mode == "disabled"  # the environment fills it in
+    unset.close()
+
+
+def test_tensorboard_writes_event_files(tmp_path):
+    from sda.train.logs import RunLogger
+    logger = RunLogger(tmp_path, "tb", ["csv", "tensorboard"], progress=False)
+    logger.log({"train/loss": 0.5}, 64)
+    logger.close()
+    assert list((tmp_path / "tensorboard").rglob("events.out.tfevents.*"))

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import hydra
 from hydra.core.hydra_config import HydraConfig
+from hydra.types import RunMode
 from omegaconf import DictConfig
 
 from sda.checkpoint import claim_run_dir
@@ -29,6 +30,13 @@ from sda.train.stage2 import Stage2Trainer
 
 register_configs()
 TRAINERS = {1: Stage1Trainer, 2: Stage2Trainer}  # cfg.stage -> trainer
+
+
+def run_group(exp_name: str) -> str:
+    """The wandb group of this run: the sweep's name (its directory) in a multirun, else
+    the experiment's name, so the seeds of one row or table are seen together."""
+    hydra_cfg = HydraConfig.get()
+    return Path(hydra_cfg.sweep.dir).name if hydra_cfg.mode == RunMode.MULTIRUN else exp_name
 
 
 @hydra.main(version_base=None, config_path=str(config_dirs()[0]), config_name="config")
@@ -45,7 +53,9 @@ def main(node: DictConfig) -> None:
         with claim_run_dir(own_dir, cfg.resume, "training run"):
             write_run_info(own_dir, cfg.device, threads)
             logger = RunLogger(own_dir, cfg.exp_name, log.backends if ranks.main else ["csv"], log.project,
-                               log.wandb_mode, log.progress and ranks.main, config=cfg.to_dict())
+                               log.wandb_mode, log.progress and ranks.main, config=cfg.to_dict(),
+                               group=run_group(cfg.exp_name),
+                               tags=[cfg.exp_name, f"stage{cfg.stage}", f"seed{cfg.seed}"])
             try:
                 run_training(TRAINERS[cfg.stage](cfg, out_dir, logger, ranks), cfg.resume)
             finally:

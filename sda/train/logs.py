@@ -1,7 +1,11 @@
-"""Run logging through TorchRL's loggers: CSV always, wandb (offline by default) too.
+"""Run logging through TorchRL's loggers: CSV always; wandb (offline by default) and
+TensorBoard when ``logger.backends`` names them.
 
 Scalars are keyed by collected frames. ``truncate`` drops CSV rows logged after the
-checkpoint a resumed run restarts from, so its curve has no duplicated stretch.
+checkpoint a resumed run restarts from, so its curve has no duplicated stretch. A wandb
+run's id is kept in the run directory (``wandb_run_id.txt``), so a resumed run continues
+the same wandb run; its group and tags come from the caller (the experiment's name, the
+stage, the seed).
 """
 
 from __future__ import annotations
@@ -9,26 +13,40 @@ from __future__ import annotations
 import json
 import os
 import platform
+import uuid
 from pathlib import Path
 
 import torch
 from torchrl.record.loggers import CSVLogger
 
+WANDB_ID_FILE = "wandb_run_id.txt"
+
 
 class RunLogger:
-    def __init__(self, out_dir: Path, exp_name: str, backends, project: str = "sda", wandb_mode: str = "offline",
-                 progress: bool = True, config: dict | None = None):
+    def __init__(self, out_dir: Path, exp_name: str, backends, project: str = "sda", wandb_mode: str = "",
+                 progress: bool = True, config: dict | None = None, group: str | None = None, tags=()):
         self.out_dir = Path(out_dir)
         self.progress = progress
         self.csv = CSVLogger(exp_name="csv", log_dir=str(self.out_dir))
         self.loggers = [self.csv]
         if "wandb" in backends:
-            os.environ.setdefault("WANDB_MODE", wandb_mode)
-            os.environ.setdefault("WANDB_SILENT", "true")
-            from torchrl.record.loggers.wandb import WandbLogger
-            wandb = WandbLogger(exp_name=exp_name, save_dir=str(self.out_dir), project=project,
-                                offline=wandb_mode == "offline", config=config)
-            self.loggers.append(wandb)
+            self.loggers.append(self._wandb(exp_name, project, wandb_mode, config, group, list(tags)))
+        if "tensorboard" in backends:
+            from torchrl.record.loggers.tensorboard import TensorboardLogger
+            self.loggers.append(TensorboardLogger(exp_name="tensorboard", log_dir=str(self.out_dir)))
+
+    def _wandb(self, exp_name, project, mode, config, group, tags):
+        """A wandb run in ``mode`` (the config's; "" falls back on WANDB_MODE, then offline),
+        with the id this run directory keeps, so a resumed run continues the same run."""
+        from torchrl.record.loggers.wandb import WandbLogger
+
+        mode = mode or os.environ.get("WANDB_MODE") or "offline"
+        id_file = self.out_dir / WANDB_ID_FILE
+        run_id = id_file.read_text().strip() if id_file.is_file() else uuid.uuid4().hex[:8]
+        id_file.write_text(run_id + "\n")
+        os.environ.setdefault("WANDB_SILENT", "true")
+        return WandbLogger(exp_name=exp_name, save_dir=str(self.out_dir), project=project, id=run_id,
+                           offline=False, mode=mode, config=config, group=group or exp_name, tags=tags)
 
     @property
     def scalars_dir(self) -> Path:
@@ -46,7 +64,8 @@ class RunLogger:
 
     def close(self):
         for logger in self.loggers[1:]:
-            logger.experiment.finish()
+            experiment = logger.experiment
+            (experiment.finish if hasattr(experiment, "finish") else experiment.close)()
 
 
 def machine_description(device: str = "cpu") -> str:
