@@ -133,6 +133,29 @@ def check_device(device: str) -> None:
         raise ValueError(f"device={device!r} but only {torch.cuda.device_count()} CUDA device(s) are visible")
 
 
+SUB_ENV_MIB = 2.5  # resident memory of one simulated sub-env (benchmarks/sim_speed.py, docs/benchmarks.md)
+
+
+def available_mib() -> float | None:
+    """The memory the kernel says new allocations can get (``MemAvailable``), or None."""
+    try:
+        for line in open("/proc/meminfo"):
+            if line.startswith("MemAvailable:"):
+                return int(line.split()[1]) / 1024
+    except OSError:
+        pass
+    return None
+
+
+def check_memory(key: str, sub_envs: int) -> None:
+    """Refuse, naming ``key``, a number of sub-envs whose simulators alone would not fit in
+    this machine's available memory (they would swap or be killed, after minutes of building)."""
+    need, free = sub_envs * SUB_ENV_MIB, available_mib()
+    if free is not None and need > free:
+        raise ValueError(f"{key} asks for {sub_envs:,} sub-envs in this process, about {need / 1024:,.1f} GiB of "
+                         f"simulator memory ({SUB_ENV_MIB} MiB each), and {free / 1024:,.1f} GiB are available")
+
+
 STAGES = (1, 2)  # 1: PPO with privileged inputs; 2: the adapter, on a frozen stage-1 policy
 
 
@@ -163,6 +186,9 @@ class TrainConfig(CheckedConfig):
         self.require(self.seed >= 0, "seed", "a non-negative integer")
         self.require(self.threads >= 0, "threads", "0 (automatic) or a number of threads")
         check_device(self.device)
+        local_workers = self.algo.workers if self.algo.collector != "distributed" else 1
+        check_memory(*(("algo.num_envs", self.algo.num_envs * local_workers) if self.stage == 1
+                       else ("stage2.num_envs", self.stage2.num_envs)))
         batch = self.frames_per_batch
         stage = "algo" if self.stage == 1 else "stage2"
         for key in ("total_frames", "checkpoint_every"):
@@ -229,7 +255,10 @@ class EvalConfig(CheckedConfig):
         self.require(self.hold_every >= 0, "hold_every", "0 (as trained) or a period >= 1 in steps")
         self.require(self.threads >= 0, "threads", "0 (automatic) or a number of threads")
         self.require(all(s >= 0 for s in self.seeds), "seeds", "non-negative integers")
-        self.require(all(v >= 0 for v in self.videos), "videos", "non-negative episode ids")
+        self.require(len(self.seeds) >= 1, "seeds", "at least one seed (scripted agents run once per seed)")
+        self.require(all(0 <= v < self.episodes for v in self.videos), "videos",
+                     f"ids of evaluated episodes, 0 to episodes - 1 = {self.episodes - 1}")
+        check_memory("num_envs", min(self.num_envs, self.episodes))
 
 
 def busy_cores(seconds: float = 0.25) -> float:

@@ -151,7 +151,7 @@ def test_boolean_actions_and_unknown_reset_options_are_refused():
 
 
 def test_evaluation_ids_and_periods_are_checked():
-    with pytest.raises(ValueError, match="videos=.*non-negative episode ids"):
+    with pytest.raises(ValueError, match="videos=.*ids of evaluated episodes"):
         EvalConfig(videos=[-1])
     with pytest.raises(ValueError, match="hold_every=-1 is invalid"):
         EvalConfig(hold_every=-1)
@@ -352,3 +352,15 @@ def test_automatic_threads_leave_the_cores_other_processes_keep_busy():
     finally:
         spinner.kill()
         torch.set_num_threads(before)
+
+
+def test_seeds_videos_and_sub_envs_are_checked_where_they_are_given():
+    from sda.config import PPOConfig, TrainConfig
+    with pytest.raises(ValueError, match=r"seeds=\[\] is invalid: at least one seed"):
+        EvalConfig(seeds=[])
+    with pytest.raises(ValueError, match="videos=.* is invalid: ids of evaluated episodes, 0 to episodes - 1 = 7"):
+        EvalConfig(videos=[99999])
+    with pytest.raises(ValueError, match=r"algo.num_envs asks for 10,000,000 sub-envs .* GiB are available"):
+        TrainConfig(algo=PPOConfig(num_envs=10_000_000, minibatches=1), total_frames=10**9, checkpoint_every=10**9)
+    with pytest.raises(ValueError, match=r"num_envs asks for 10,000,000 sub-envs"):
+        EvalConfig(num_envs=10_000_000, episodes=10_000_000)

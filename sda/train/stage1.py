@@ -20,7 +20,7 @@ from torchrl.objectives.value import GAE
 
 from sda.checkpoint import STRUCTURAL, check_compatible
 from sda.config import TrainConfig
-from sda.models.loading import env_shapes, load_agent
+from sda.models.loading import env_shapes, load_agent, load_weights
 from sda.models.policy import build_agent, proximity_loss
 from sda.train.distributed import Ranks, average_gradients
 from sda.train.logs import RunLogger
@@ -88,7 +88,7 @@ class Stage1Trainer(SegmentedTrainer):
         return {"model": self.agent.modules.state_dict(), "optimizer": self.optim.state_dict()}
 
     def load_trainable_state(self, state: dict):
-        self.agent.modules.load_state_dict(state["model"])
+        load_weights(self.agent.modules, state["model"], self.checkpoints.latest())
         self.optim.load_state_dict(state["optimizer"])
 
     def make_env_factory(self):
