@@ -34,12 +34,12 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from run_study import ROOT, study_queue  # noqa: E402
 
-from sda.checkpoint import frames_of, load_checkpoint, resolve_checkpoint  # noqa: E402
+from sda.checkpoint import frames_of  # noqa: E402
 from sda.eval.paired import paired_rows, paired_table, read_episodes  # noqa: E402
 from sda.eval.report import seed_means  # noqa: E402
 from sda.eval.runner import read_evaluation, summary_of, write_evaluation  # noqa: E402
 from sda.eval.tables import welch  # noqa: E402
-from sda.models.loading import SENSOR_SETTINGS  # noqa: E402
+from sda.zoo import trained_sensors  # noqa: E402
 
 # table row -> (its eval directory, the runs' exp (run directory prefix), evaluated agent)
 ROWS = {
@@ -130,17 +130,6 @@ def evaluated_runs(eval_dir: Path, settings: dict) -> list[str]:
     return sorted(json.loads((eval_dir / "summary.json").read_text())["per_run"])
 
 
-def sensor_overrides(run: str) -> list[str]:
-    """evaluate.py overrides giving the test env the sensors ``run`` was trained with: the
-    hGPS Baseline sees Habitat 3.0's three cameras, every other row the arm camera alone,
-    and a policy can only be evaluated with its own sensors."""
-    env = load_checkpoint(resolve_checkpoint(ROOT / run))["config"]["env"]
-
-    def value(v):
-        return f"[{','.join(map(str, v))}]" if isinstance(v, list) else str(v)
-    return [f"env.{key}={value(env[key])}" for key in SENSOR_SETTINGS["env"]]
-
-
 def evaluate(eval_dir: Path, agent: str, runs: list[str], episodes: int, python: str, overrides=(), kept=()):
     """Evaluate ``runs`` into a fresh directory beside ``eval_dir``, add the episodes of the
     ``kept`` runs ``eval_dir`` already holds, and only then replace it, so an interrupted
@@ -149,7 +138,7 @@ def evaluate(eval_dir: Path, agent: str, runs: list[str], episodes: int, python:
     shutil.rmtree(fresh, ignore_errors=True)  # a partial one from an interrupted call
     subprocess.run([python, str(ROOT / "evaluate.py"), f"agent={agent}", f"checkpoints=[{','.join(runs)}]",
                     "+env=search", "env.split=test", f"episodes={episodes}", "num_envs=10", "progress=false",
-                    f"hydra.run.dir={fresh}", *sensor_overrides(runs[0]), *overrides], cwd=ROOT, check=True)
+                    f"hydra.run.dir={fresh}", *trained_sensors(ROOT / runs[0]), *overrides], cwd=ROOT, check=True)
     rows, summary = read_evaluation(fresh)
     if kept:
         old_rows, _ = read_evaluation(eval_dir)

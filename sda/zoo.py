@@ -1,0 +1,216 @@
+"""The model zoo: the committed trained policies of the study, by name.
+
+    python -m sda.zoo list                                  # every policy, its seeds and metrics
+    python -m sda.zoo eval sda_stage2_boxes --seed 1 --episodes 10
+
+    import sda.zoo
+    agent = sda.zoo.load("sda_stage2_boxes", seed=1)        # a LoadedAgent (sda.models.loading)
+    rows, summary = sda.zoo.evaluate("sda_stage2_boxes", seed=1, episodes=10)
+
+Each entry names its row of the study's table, the agent kind that plays it, its runs
+under ``results/study/`` (one finished, weights-only checkpoint per training seed, with
+its sha256), the committed evaluation its metrics come from, and the sweep file and
+``+exp`` row that trained it (``sweeps/NAME.yaml``; every run is ``env=search`` with the
+study's pinned shape). The weights live in the repository's ``results/``: the zoo works
+from a checkout. Loading checks the file's sha256 first.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+from dataclasses import dataclass
+from pathlib import Path
+
+from hydra import compose, initialize_config_dir
+
+from sda.checkpoint import load_checkpoint, resolve_checkpoint
+from sda.config import apply_threads, eval_config, register_configs
+from sda.eval.report import seed_means
+from sda.eval.runner import evaluate as evaluate_config
+from sda.models.loading import SENSOR_SETTINGS, LoadedAgent, load_agent
+from sda.resources import config_dirs
+
+ROOT = Path(__file__).resolve().parents[1]
+STUDY = ROOT / "results" / "study"
+# How the study evaluated every row (scripts/evaluate_study.py): the calibrated task's test
+# split, 10 sub-envs at a time, one thread (the committed CSVs are bit-exact at that batch
+# shape and thread count).
+EVALUATION = ["+env=search", "env.split=test", "num_envs=10", "progress=false"]
+METRICS = ("S", "SPS", "F", "CR", "ES")
+
+
+@dataclass(frozen=True)
+class ZooEntry:
+    row: str  # the study table's row
+    agent: str  # the trained agent kind that plays it (sda.eval.agents.AGENTS)
+    prefix: str  # its runs: results/study/PREFIX_seedN
+    evaluation: str  # its committed evaluation: results/study/eval_EVALUATION
+    sweep: str  # the sweep file that trained it: sweeps/SWEEP.yaml
+    overrides: str  # its train.py row
+    sha256: dict  # training seed -> the sha256 of its finished checkpoint
+
+    def run(self, seed: int) -> Path:
+        if seed not in self.sha256:
+            raise ValueError(f"seed={seed} is not in the zoo for this policy; its seeds are {sorted(self.sha256)}")
+        return STUDY / f"{self.prefix}_seed{seed}"
+
+    def metrics(self, seed: int) -> dict:
+        """The metric means of this seed in the committed evaluation."""
+        means = seed_means(STUDY / f"eval_{self.evaluation}")
+        return means[str(self.run(seed).relative_to(ROOT))]
+
+
+ZOO = {
+    "baseline": ZooEntry("Baseline", "stage1", "baseline", "baseline",
+                      "study", "+exp=baseline",
+                      {
+                       0: "a1b2d706cd3c26561366719f0f24323d66c24c94b5b02b505302a470ee5a3077",
+                       1: "cd59de91801bdbf33ed52d2baae44024b748d4992fca1250f352c9c01aae2d30",
+                       2: "06b5ddbb9772ed1cdf1f4277033f97ce1d5eee20f7d40ce1944e0d5a4b483692",
+                      }),
+    "proximity": ZooEntry("Baseline+Proximity", "stage1", "proximity", "proximity",
+                      "study", "+exp=proximity",
+                      {
+                       0: "e60cc4191882621e126d54ab4c91f8faf3b30cfc61d50217f76ba035e94960a4",
+                       1: "cfb32629a95ce4b54b700e5c6bfbfa1e1d3bde7d024dc2b63239a5f9c5cd3ce0",
+                       2: "b20b7c7e5bd1e2123d1db5293aa28088f6ac789e35a76d9287feeefd3d92b779",
+                      }),
+    "sda_stage1": ZooEntry("SDA S1 (GT traj)", "stage1", "traj20_robot", "sda_stage1",
+                      "study", "+exp=traj20_robot",
+                      {
+                       0: "e698ea3be50c7deb4a390d1db677ef5433285a79f4f8fedbd104f09bc7f54bfe",
+                       1: "05e7c045374ed259db3d757f4ddaae773e8f2c3cf8676a01c596558654b12532",
+                       2: "2c406e2c10753f9acf8162051b0070e51c09020d52d5552ddf471eb6a4f16681",
+                      }),
+    "sda_stage2": ZooEntry("SDA S2", "stage2", "traj20_robot_stage2", "sda_stage2",
+                      "study_stage2", "+exp=traj20_robot stage=2",
+                      {
+                       0: "b11508ddea1b7024a1e6cbd17ef45c9127189006779ee08148206cdab9376cc4",
+                       1: "6ccdd0455d6b0770a9e56cbe9b008dca7c8f7b9dad133fe8015492d1a10b618c",
+                       2: "807f14f4b6bc7bafc4f0d363caffd93367f756f3f7b158f228a2e3ea05c09485",
+                      }),
+    "sda_stage2_dagger": ZooEntry("SDA S2, DAgger mix + relative loss", "stage2", "traj20_robot_stage2_dagger",
+                      "sda_stage2_dagger", "study_stage2_dagger", "+exp=traj20_robot stage=2",
+                      {
+                       0: "5ccbb24b3958c22bd31f4aa8782722fcf8f4ac8a0138d0c54edf2927f4efd140",
+                       1: "3929f25641fa0ff52dcb6d249c5fdabe1c8e4d90d4459a22d0bbd7a78a81ec06",
+                       2: "f8a6998c22a1eb19d0a5d1aa103ab5829c5e788ca1158e87ff8a9a8985e4bbff",
+                      }),
+    "sda_stage2_boxes": ZooEntry("SDA S2, DAgger mix + relative + boxes", "stage2", "traj20_robot_stage2_boxes",
+                      "sda_stage2_boxes", "study_stage2_boxes", "+exp=traj20_robot stage=2",
+                      {
+                       0: "e2458e1d00aafa6678b30ebd0633cd18b73698a99d2e94d6b097f05ece0971aa",
+                       1: "005422d3d32e59103d3c5ec77cca89875b307275d7a574342a2bd9feebb0808d",
+                       2: "71b30172cda8a205402289e38efd59b4822df154ec61c4bcd45acdb8dfaf6477",
+                      }),
+    "sda_stage1_paper_frame": ZooEntry("SDA S1, paper frame", "stage1", "traj20", "paper_frame_stage1",
+                      "study_paper_frame", "+exp=traj20",
+                      {
+                       0: "e8ae55d2f27b52f29c57dbb429d1c2e5f799bb54c6578219ac0a9927c5185a24",
+                      }),
+    "baseline_hgps": ZooEntry("Baseline (GT hGPS)", "stage1", "baseline_hgps", "baseline_hgps",
+                      "study_hgps", "+exp=baseline_hgps",
+                      {
+                       0: "020396c998e7fba328b89fd2dab3a55160e33bc6262e8d610dff55cbc6ef2652",
+                       1: "05e242be14b2fed53be8b0b16a0ca157bf91c6bf6b4ed24ede476542b99a74cb",
+                       2: "190e829feb8d0ffc5224084d97eab6bc1245bc3a302016c344dd4a187f00357a",
+                      }),
+}
+
+
+def entry(name: str) -> ZooEntry:
+    if name not in ZOO:
+        raise ValueError(f"{name!r} is not in the zoo; its policies are {sorted(ZOO)}")
+    return ZOO[name]
+
+
+def checkpoint(name: str, seed: int = 0) -> Path:
+    """The verified checkpoint file of a zoo policy's seed."""
+    item = entry(name)
+    run = item.run(seed)
+    if not run.is_dir():
+        raise FileNotFoundError(f"{run} is missing: the zoo's weights are in the repository's results/study/ "
+                                "(use SDA from a checkout)")
+    path = resolve_checkpoint(run)
+    digest = hashlib.sha256(path.read_bytes()).hexdigest()
+    if digest != item.sha256[seed]:
+        raise ValueError(f"{path} has sha256 {digest}, not the zoo's {item.sha256[seed]}: the file changed")
+    return path
+
+
+def load(name: str, seed: int = 0) -> LoadedAgent:
+    """A zoo policy's seed as an agent: ``agent.policy`` acts in ``agent.make_env(sim, n)``."""
+    return load_agent(checkpoint(name, seed), entry(name).agent)
+
+
+def trained_sensors(path) -> list[str]:
+    """Overrides giving an env the sensors the checkpoint was trained with (a policy can
+    only be evaluated with its own sensors: the hGPS Baseline has three cameras)."""
+    env = load_checkpoint(resolve_checkpoint(path))["config"]["env"]
+
+    def value(v):
+        return f"[{','.join(map(str, v))}]" if isinstance(v, list) else str(v)
+    return [f"env.{key}={value(env[key])}" for key in SENSOR_SETTINGS["env"]]
+
+
+def evaluate(name: str, seed: int = 0, episodes: int = 10, threads: int = 1) -> tuple[list[dict], dict]:
+    """A zoo policy's seed on the first ``episodes`` test episodes of env=search, as the
+    study evaluated it (so its rows equal the committed ones)."""
+    path = checkpoint(name, seed)
+    register_configs()
+    with initialize_config_dir(str(config_dirs()[0]), version_base=None):
+        cfg = eval_config(compose("evaluate", [f"agent={entry(name).agent}", f"checkpoints=[{path}]",
+                                               f"episodes={episodes}", *EVALUATION, *trained_sensors(path)]))
+    apply_threads(threads)
+    return evaluate_config(cfg)
+
+
+def table() -> str:
+    """Every zoo policy and seed with the metrics of its committed evaluation (Markdown)."""
+    lines = ["| name | seed | agent | row of the study | " + " | ".join(METRICS) + " | trained by |",
+             "|---|---|---|---|" + "---|" * len(METRICS) + "---|"]
+    for name, item in ZOO.items():
+        for seed in sorted(item.sha256):
+            means = item.metrics(seed)
+            lines.append(f"| `{name}` | {seed} | {item.agent} | {item.row} | "
+                         + " | ".join(f"{means[k]:.2f}" for k in METRICS)
+                         + f" | `+sweep={item.sweep}` ({item.overrides}) |")
+    return "\n".join(lines) + "\n"
+
+
+README_START, README_END = "<!-- zoo: python -m sda.zoo list --write writes this block -->", "<!-- zoo end -->"
+
+
+def write_tables() -> None:
+    """The zoo table into ``results/zoo.md`` (the docs include it) and the README's block."""
+    text = table()
+    (ROOT / "results" / "zoo.md").write_text(text)
+    readme = ROOT / "README.md"
+    head, rest = readme.read_text().split(README_START, 1)
+    readme.write_text(head + README_START + "\n" + text + README_END + rest.split(README_END, 1)[1])
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(prog="python -m sda.zoo", description=__doc__.split("\n\n")[0])
+    commands = parser.add_subparsers(dest="command", required=True)
+    listing = commands.add_parser("list", help="every policy and seed, with the metrics of its committed evaluation")
+    listing.add_argument("--write", action="store_true",
+                         help="also write the table to results/zoo.md and the README's zoo block")
+    run = commands.add_parser("eval", help="evaluate one policy's seed on test episodes of env=search")
+    run.add_argument("name", choices=sorted(ZOO))
+    run.add_argument("--seed", type=int, default=0)
+    run.add_argument("--episodes", type=int, default=10)
+    run.add_argument("--threads", type=int, default=1)
+    args = parser.parse_args(argv)
+    if args.command == "list":
+        print(table(), end="")
+        if args.write:
+            write_tables()
+        return
+    _, summary = evaluate(args.name, args.seed, args.episodes, args.threads)
+    print(" ".join(f"{k} {summary['mean'][k]:.2f}" for k in METRICS))
+
+
+if __name__ == "__main__":
+    main()

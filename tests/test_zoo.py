@@ -1,0 +1,55 @@
+"""The model zoo: every committed policy is listed with its metrics, verified by its
+sha256, and plays its committed test episodes exactly as the study's evaluation did."""
+
+import csv
+
+import pytest
+
+import sda.zoo as zoo
+
+
+def test_the_zoo_lists_every_committed_policy_with_its_metrics(capsys):
+    zoo.main(["list"])
+    out = capsys.readouterr().out
+    for name, item in zoo.ZOO.items():
+        for seed in item.sha256:
+            means = item.metrics(seed)
+            assert f"| `{name}` | {seed} | {item.agent} | {item.row} | {means['S']:.2f} | {means['SPS']:.2f} |" in out
+    assert sum(len(item.sha256) for item in zoo.ZOO.values()) == 22  # every finished run of the study
+
+
+def test_every_zoo_checkpoint_matches_its_sha256_and_bad_names_are_refused(tmp_path, monkeypatch):
+    for name, item in zoo.ZOO.items():
+        for seed in item.sha256:
+            assert zoo.checkpoint(name, seed).is_file()
+    with pytest.raises(ValueError, match="'sda' is not in the zoo; its policies are"):
+        zoo.load("sda")
+    with pytest.raises(ValueError, match=r"seed=7 is not in the zoo for this policy; its seeds are \[0\]"):
+        zoo.load("sda_stage1_paper_frame", seed=7)
+    changed = zoo.ZooEntry(**{**zoo.ZOO["baseline"].__dict__, "sha256": {0: "0" * 64}})
+    monkeypatch.setitem(zoo.ZOO, "baseline", changed)
+    with pytest.raises(ValueError, match="not the zoo's 0000"):
+        zoo.checkpoint("baseline", 0)
+
+
+@pytest.mark.slow
+def test_a_zoo_policy_replays_its_committed_test_episodes_exactly():
+    """The outcome of each of the first 5 episodes (success, collision, first encounter,
+    follow steps) exactly; distances to 1e-4 relative: the committed CSVs were written on
+    an AVX-512 CPU, and another CPU's float kernels round differently."""
+    rows, _ = zoo.evaluate("baseline", seed=0, episodes=10)
+    evaluation = zoo.STUDY / "eval_baseline" / "episodes.csv"
+    committed = [r for r in csv.DictReader(open(evaluation)) if r["run"].endswith("baseline_seed0")]
+    for episode in range(5):
+        ours = next(r for r in rows if int(r["episode_id"]) == episode)
+        theirs = next(r for r in committed if int(float(r["episode_id"])) == episode)
+        for key in ("S", "F", "CR", "ES", "first_encounter_step", "follow_steps", "episode_steps", "failure_cause"):
+            assert str(ours[key]) == theirs[key] or float(ours[key]) == float(theirs[key]), (episode, key)
+        for key in ("SPS", "TD"):
+            assert float(ours[key]) == pytest.approx(float(theirs[key]), rel=1e-4), (episode, key)
+
+
+def test_the_readme_and_docs_zoo_tables_are_generated_from_the_list():
+    readme = (zoo.ROOT / "README.md").read_text()
+    block = readme.split(zoo.README_START + "\n", 1)[1].split(zoo.README_END, 1)[0]
+    assert block == zoo.table() == (zoo.ROOT / "results" / "zoo.md").read_text()
