@@ -1,11 +1,12 @@
 """SDA: Social Dynamics Adaptation for social navigation, on MuJoCo and TorchRL.
 
-Importing the package registers the gymnasium id ``sda/SocialNav-v0``.
+Importing the package registers the gymnasium ids (``sda/SocialNav-v0`` and one per env
+preset) and imports neither torch, TorchRL nor MuJoCo: they load with what uses them.
 """
 
 from importlib.metadata import PackageNotFoundError, version
 
-from sda.envs.gym_env import ENV_ID, register_envs
+from sda.envs.registration import ENV_ID, register_envs
 
 register_envs()
 

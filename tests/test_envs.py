@@ -144,3 +144,16 @@ def test_each_preset_id_makes_the_first_observation_of_its_hydra_preset(env_id, 
     obs, _ = gym.make(env_id).reset(options={"episode_id": 5})
     np.testing.assert_array_equal(obs["depth"], reference["depth"][0])
     np.testing.assert_array_equal(obs["robot_pose"], reference["robot_pose"][0])
+
+
+def test_import_sda_registers_the_ids_without_torch_torchrl_or_mujoco():
+    import subprocess
+    import sys
+
+    from sda.envs.registration import EPISODE_STEPS
+    from sda.sim.config import SimConfig
+    assert EPISODE_STEPS == SimConfig().max_steps
+    code = ("import sys, sda, gymnasium as gym; assert 'sda/SocialNavSearch-v0' in gym.registry; "
+            "print(sorted(m for m in ('torch', 'torchrl', 'tensordict', 'mujoco', 'numba') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"
