@@ -154,14 +154,16 @@ def trained_sensors(path) -> list[str]:
     return [f"env.{key}={value(env[key])}" for key in SENSOR_SETTINGS["env"]]
 
 
-def evaluate(name: str, seed: int = 0, episodes: int = 10, threads: int = 1) -> tuple[list[dict], dict]:
+def evaluate(name: str, seed: int = 0, episodes: int = 10, threads: int = 1, overrides=()) -> tuple[list[dict], dict]:
     """A zoo policy's seed on the first ``episodes`` test episodes of env=search, as the
-    study evaluated it (so its rows equal the committed ones)."""
+    study evaluated it (so its rows equal the committed ones); ``overrides`` are more
+    evaluate.py settings (``env.max_steps=500`` for a quick look)."""
     path = checkpoint(name, seed)
     register_configs()
     with initialize_config_dir(str(config_dirs()[0]), version_base=None):
         cfg = eval_config(compose("evaluate", [f"agent={entry(name).agent}", f"checkpoints=[{path}]",
-                                               f"episodes={episodes}", *EVALUATION, *trained_sensors(path)]))
+                                               f"episodes={episodes}", *EVALUATION, *trained_sensors(path),
+                                               *overrides]))
     apply_threads(threads)
     return evaluate_config(cfg)
 
