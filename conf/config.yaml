@@ -31,6 +31,7 @@ hydra:
         sda-train +exp=traj20                               stage 1 of SDA (trajectory N = 20)
         sda-train +exp=traj20 env=search total_frames=5120000
         sda-train +exp=traj20 resume=true hydra.run.dir=RUN continue a stopped run
+        sda-train -m +sweep=main_table resume=auto          start or continue every job of a sweep
         sda-train +exp=traj20 stage=2 stage1_checkpoint=RUN the adapter on a stage-1 run
         sda-train +exp=traj20 init_from=RUN +noise=depth    fine-tune with depth noise
         sda-train -m +sweep=main_table                      a paper table x 3 seeds

@@ -198,6 +198,16 @@ def claim_run_dir(folder, resume: bool, what: str = "run"):
             fcntl.flock(lock, fcntl.LOCK_UN)
 
 
+def resume_wanted(resume, run_dir) -> bool:
+    """``resume`` (true, false or "auto") for ``run_dir``: "auto" continues when the run
+    directory holds a checkpoint and starts fresh when it holds none."""
+    if resume != "auto":
+        return bool(resume)
+    latest = Checkpoints(Path(run_dir) / "checkpoints").latest()
+    log.info("resume=auto: %s", f"continuing from {latest}" if latest else "no checkpoint yet, starting fresh")
+    return latest is not None
+
+
 def resolve_checkpoint(path, option: str = "checkpoint") -> Path:
     """A checkpoint file, or the newest checkpoint of a run directory (``option`` names the
     config key in errors)."""

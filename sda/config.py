@@ -18,6 +18,7 @@ import math
 import os
 import time
 from dataclasses import dataclass, field
+from typing import Any
 
 from hydra.core.config_store import ConfigStore
 from omegaconf import DictConfig, OmegaConf
@@ -170,7 +171,10 @@ class TrainConfig(CheckedConfig):
     checkpoint_every: int = 10_000  # env steps between checkpoints, rounded down to whole batches
     snapshot_every: int = 0  # env steps between weights-only snapshots that are kept for good
     # (checkpoints/snapshots/, to evaluate a run along its budget); 0: none; a multiple of checkpoint_every
-    resume: bool = False  # continue from the run directory's newest checkpoint
+    # true: continue from the run directory's newest checkpoint; "auto": continue when the run
+    # directory has one and start fresh when it has none, so a stopped sweep can simply be
+    # started again (a checkpoint of another network is still refused)
+    resume: Any = False
     seed: int = 0  # seeds the model's initialisation, the envs and the policy's sampling
     device: str = "cpu"  # where the networks run ("cuda" on a GPU machine); simulation stays on CPU
     threads: int = 0  # torch/numba threads of this process; 0: the cores divided by the jobs sharing them
@@ -183,6 +187,7 @@ class TrainConfig(CheckedConfig):
 
     def validate(self):
         self.require(self.stage in STAGES, "stage", f"one of {STAGES} (1: policy, 2: adapter)")
+        self.require(self.resume in (True, False, "auto"), "resume", "true, false or auto")
         self.require(self.seed >= 0, "seed", "a non-negative integer")
         self.require(self.threads >= 0, "threads", "0 (automatic) or a number of threads")
         check_device(self.device)

@@ -53,6 +53,8 @@ def check_type(cfg: CheckedConfig, name: str, kind) -> None:
     """Raise TypeError naming the key when ``cfg.name`` is not of the declared ``kind``
     (``int``, ``float``, ``str``, ``bool``, ``list[...]``, ``X | None`` or a config dataclass)."""
     value = getattr(cfg, name)
+    if kind is typing.Any:  # a field whose validate() checks its values (e.g. resume: true, false or "auto")
+        return
     origin = typing.get_origin(kind)
     if origin in (typing.Union, types.UnionType):  # X | None: None or an X
         (kind,) = [a for a in typing.get_args(kind) if a is not type(None)]

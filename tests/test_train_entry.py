@@ -87,6 +87,21 @@ def test_killed_run_resumes_on_the_same_curve(tmp_path):
 
 
 @pytest.mark.slow
+def test_resume_auto_starts_fresh_then_continues_the_same_curve(tmp_path):
+    args = ["+exp=traj5", *TINY, "checkpoint_every=64", "seed=1"]
+    whole = tmp_path / "whole"
+    assert run("train.py", *args, "total_frames=192", cwd=whole).returncode == 0
+    auto = tmp_path / "auto"
+    first = run("train.py", *args, "total_frames=128", "resume=auto", cwd=auto)  # nothing there: a fresh start
+    assert first.returncode == 0, first.stderr
+    again = run("train.py", *args, "total_frames=192", "resume=auto", cwd=auto)  # a checkpoint: continue it
+    assert again.returncode == 0, again.stderr
+    assert curve(auto, "train/loss_objective") == curve(whole, "train/loss_objective")
+    bad = run("train.py", *args, "resume=maybe", cwd=tmp_path / "bad")
+    assert bad.returncode != 0 and "resume='maybe' is invalid: true, false or auto" in bad.stderr
+
+
+@pytest.mark.slow
 def test_resume_without_a_checkpoint_says_so(tmp_path):
     proc = run("train.py", *TINY, "resume=true", cwd=tmp_path)
     assert proc.returncode != 0 and "no checkpoint under" in proc.stderr

@@ -3,6 +3,7 @@
     sda-train +exp=traj20                               # stage 1, default model, small budget
     sda-train +exp=traj20 total_frames=2000000
     sda-train +exp=traj20 resume=true hydra.run.dir=outputs/<that run>
+    sda-train -m +sweep=main_table resume=auto            # start or continue every job of a sweep
     sda-train -m +exp=traj1,traj5,traj20,traj50         # a sweep (Hydra multirun)
     sda-train -m +sweep=study                           # a paper table's sweep file
     sda-train +exp=traj20 stage=2 stage1_checkpoint=outputs/<stage-1 run> total_frames=5000000
@@ -19,7 +20,7 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from omegaconf import DictConfig
 
-from sda.checkpoint import claim_run_dir
+from sda.checkpoint import claim_run_dir, resume_wanted
 from sda.config import apply_threads, launcher_jobs, register_configs, train_config
 from sda.resources import config_dirs
 from sda.train.distributed import close, init_ranks, same_on_all_ranks
@@ -50,14 +51,15 @@ def main(node: DictConfig) -> None:
         # rank 0 owns the run directory; the others log beside it, for debugging
         own_dir = out_dir if ranks.main else out_dir / f"rank{ranks.rank}"
         log = cfg.logger
-        with claim_run_dir(own_dir, cfg.resume, "training run"):
+        resume = resume_wanted(cfg.resume, out_dir)
+        with claim_run_dir(own_dir, resume, "training run"):
             write_run_info(own_dir, cfg.device, threads)
             logger = RunLogger(own_dir, cfg.exp_name, log.backends if ranks.main else ["csv"], log.project,
                                log.wandb_mode, log.progress and ranks.main, config=cfg.to_dict(),
                                group=run_group(cfg.exp_name),
                                tags=[cfg.exp_name, f"stage{cfg.stage}", f"seed{cfg.seed}"])
             try:
-                run_training(TRAINERS[cfg.stage](cfg, out_dir, logger, ranks), cfg.resume)
+                run_training(TRAINERS[cfg.stage](cfg, out_dir, logger, ranks), resume)
             finally:
                 logger.close()
     finally:
