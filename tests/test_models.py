@@ -100,3 +100,28 @@ def test_a_stage2_agent_reads_no_privileged_key_for_any_exp_row(row):
     policy = build_stage2_agent(stage1, adapter).policy
     assert not set(policy.in_keys) & set(PRIVILEGED_KEYS), policy.in_keys
     assert {"depth", "bbox", "prev_action", "action_history"} <= set(policy.in_keys)
+
+
+@pytest.mark.parametrize("row", _exp_rows())
+def test_the_shapes_computed_from_the_config_are_those_of_the_built_env(row):
+    """load_agent builds no simulator: the shapes it computes from the configs must be the
+    specs of the env those configs build, for every row (and with three cameras)."""
+    import dataclasses
+    from pathlib import Path
+
+    from hydra import compose, initialize_config_dir
+
+    from sda.config import register_configs, train_config
+    from sda.models.config import ObsShape
+    from sda.models.loading import env_shapes
+    from sda.transforms.stack import make_env
+
+    register_configs()
+    with initialize_config_dir(config_dir=str(Path(__file__).resolve().parents[1] / "conf"), version_base=None):
+        cfg = train_config(compose("config", overrides=[f"+exp={row}"]))
+    for sim in (cfg.env, dataclasses.replace(cfg.env, cameras=["arm", "stereo_left", "stereo_right"])):
+        env = make_env(1, sim, cfg.transforms)
+        try:
+            assert env_shapes(sim, cfg.transforms) == ObsShape.from_specs(env.observation_spec, env.action_spec)
+        finally:
+            env.close()

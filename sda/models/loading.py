@@ -25,18 +25,18 @@ from sda.models.config import ModelConfig, ObsShape, Stage2Config
 from sda.models.policy import Agent, build_agent
 from sda.models.stage2 import Adapter, build_adapter, build_stage2_agent
 from sda.sim.config import SimConfig, make_config
+from sda.transforms.detector import BOX_SIZE
 from sda.transforms.stack import TransformsConfig, make_env
 
 SENSOR_SETTINGS = {"env": ("cameras", "depth_width", "depth_height", "hfov_deg", "max_depth")}
 
 
 def env_shapes(sim: SimConfig, transforms: TransformsConfig) -> ObsShape:
-    """The observation and action shapes of the env these configs build (its specs)."""
-    env = make_env(1, sim, transforms)
-    try:
-        return ObsShape.from_specs(env.observation_spec, env.action_spec)
-    finally:
-        env.close()
+    """The observation and action shapes of the env these configs build, computed from the
+    configs alone: loading an agent builds no simulator (tests/test_models.py checks them
+    against the specs of a built env for every experiment row)."""
+    return ObsShape(cameras=len(sim.cameras), height=sim.depth_height, width=sim.depth_width,
+                    traj_length=transforms.traj_length, boxes=BOX_SIZE)
 
 
 @dataclass

@@ -18,6 +18,8 @@ from torchrl.envs.transforms import Transform
 
 from sda.sim.raycast import HIT_HUMANOID
 
+BOX_SIZE = 5  # numbers per camera in "bbox": x1, y1, x2, y2, visible
+
 
 def target_bbox(hit_id: torch.Tensor, target: int = HIT_HUMANOID) -> torch.Tensor:
     """(..., H, W) hit ids -> (..., 5) boxes ``[x1, y1, x2, y2, visible]``.
@@ -27,7 +29,7 @@ def target_bbox(hit_id: torch.Tensor, target: int = HIT_HUMANOID) -> torch.Tenso
     """
     if hit_id.device.type == "cpu":
         flat = hit_id.reshape(-1, *hit_id.shape[-2:]).numpy()
-        return torch.from_numpy(_bbox_loop(flat, target)).reshape(hit_id.shape[:-2] + (5,))
+        return torch.from_numpy(_bbox_loop(flat, target)).reshape(hit_id.shape[:-2] + (BOX_SIZE,))
     return _bbox_torch(hit_id, target)
 
 
