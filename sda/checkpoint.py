@@ -142,7 +142,7 @@ def log_files_checked():
 def outputs_of_a_run(folder: Path) -> list[Path]:
     """What a fresh start in ``folder`` would lose: checkpoints (``ckpt_*.pt``, snapshots
     included) and a finished evaluation's non-empty files. CSV logs alone do not count:
-    without a checkpoint nothing can continue them (``stale_logs``); nor do Hydra's own
+    without a checkpoint nothing can continue them (``set_aside_stale_logs``); nor do Hydra's own
     ``.hydra`` and log file, or the temporary file of a write that was killed."""
     folder = Path(folder)
     found = sorted((folder / "checkpoints").rglob(f"{PREFIX}*.pt")) if (folder / "checkpoints").is_dir() else []

@@ -110,7 +110,7 @@ def read_evaluation(folder: Path) -> tuple[list[dict], dict]:
     reads back exactly), "run" and text columns (the failure cause) as text, and the summary."""
     with open(Path(folder) / "episodes.csv") as f:
         rows = [{k: v if k == "run" else _number_or_text(v) for k, v in r.items()} for r in csv.DictReader(f)]
-    return rows, json.loads((Path(folder) / "summary.json").read_text())
+    return rows, read_summary(folder)
 
 
 def read_summary(folder: Path) -> dict:
