@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import argparse
 import hashlib
-import json
 import shutil
 import subprocess
 import sys
@@ -37,7 +36,7 @@ from run_study import ROOT, study_queue  # noqa: E402
 from sda.checkpoint import frames_of  # noqa: E402
 from sda.eval.paired import paired_rows, paired_table, read_episodes  # noqa: E402
 from sda.eval.report import seed_means  # noqa: E402
-from sda.eval.runner import read_evaluation, summary_of, write_evaluation  # noqa: E402
+from sda.eval.runner import read_evaluation, read_summary, summary_of, write_evaluation  # noqa: E402
 from sda.eval.tables import welch  # noqa: E402
 from sda.zoo import trained_sensors  # noqa: E402
 
@@ -98,7 +97,7 @@ def held_settings(eval_dir: Path) -> dict | None:
     summary = eval_dir / "summary.json"
     if not summary.is_file():
         return None
-    held = json.loads(summary.read_text())
+    held = read_summary(eval_dir)
     return held.get("settings") or settings_of(held["episodes"])
 
 
@@ -127,7 +126,7 @@ def evaluated_runs(eval_dir: Path, settings: dict) -> list[str]:
     an evaluation with other settings)."""
     if held_settings(eval_dir) != settings:
         return []
-    return sorted(json.loads((eval_dir / "summary.json").read_text())["per_run"])
+    return sorted(seed_means(eval_dir))
 
 
 def evaluate(eval_dir: Path, agent: str, runs: list[str], episodes: int, python: str, overrides=(), kept=()):

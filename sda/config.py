@@ -290,13 +290,13 @@ def apply_threads(threads: int, jobs: int = 1) -> int:
     import numba
     import torch
 
-    n = threads or max((os.cpu_count() or 1) // max(jobs, 1), 1)
+    cores = os.cpu_count() or 1
+    n = threads or max(cores // max(jobs, 1), 1)
     if not threads:
-        idle = (os.cpu_count() or 1) - busy_cores()
+        idle = cores - busy_cores()
         if idle < n - 0.5:
             log.warning("%.1f of %d cores are busy with other processes: using %d thread(s) instead of %d "
-                        "(threads=N sets the count)", (os.cpu_count() or 1) - idle, os.cpu_count() or 1,
-                        max(round(idle), 1), n)
+                        "(threads=N sets the count)", cores - idle, cores, max(round(idle), 1), n)
             n = max(round(idle), 1)
     numba.set_num_threads(min(n, numba.config.NUMBA_NUM_THREADS))  # first: it resets OpenMP's count
     torch.set_num_threads(n)

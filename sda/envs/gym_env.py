@@ -15,9 +15,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from sda.envs.render import Frame, FramePainter
+from sda.envs.render import FramePainter, sim_frame
 from sda.sim.config import SimConfig, make_config
-from sda.sim.raycast import HIT_HUMANOID
 from sda.sim.simulator import SocialNavSim, non_negative_ints
 from sda.sim.world import DT
 
@@ -72,9 +71,8 @@ class SocialNavEnv(gym.Env):
         if self._painter is None:
             self._painter = FramePainter(self.sim.worlds[0].scene, with_depth=True, hfov_deg=self.cfg.hfov_deg,
                                          max_depth=self.cfg.max_depth)
-        frame = Frame(int(self.sim.steps[0]), self.sim.robot_pose[0].copy(), self.sim.humans.pos[0].copy(),
-                      bool((self._last["hit_id"][0] == HIT_HUMANOID).any()), int(self._last["behaviour"][0]),
-                      self._last["depth"][0, 0])
+        frame = sim_frame(self.sim, int(self.sim.steps[0]), self._last["hit_id"][0], self._last["behaviour"][0],
+                          self._last["depth"][0, 0])
         return self._painter.paint(frame, np.array(self._trail))
 
     def reset(self, *, seed=None, options=None):

@@ -16,6 +16,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Rectangle, Wedge
 
 from sda.sim.metrics import BEHAVIOURS
+from sda.sim.raycast import HIT_HUMANOID
 from sda.sim.world import HUMAN_RADIUS, ROBOT_RADIUS
 
 
@@ -28,6 +29,12 @@ class Frame:
     behaviour: int
     depth: np.ndarray | None = None  # the first camera's depth image as the policy saw it
 
+
+def sim_frame(sim, step: int, hit_id, behaviour, depth) -> Frame:
+    """Sub-env 0's frame: poses from the simulator (every humanoid), sensing from what the
+    policy saw (``hit_id``, ``behaviour`` and ``depth`` of sub-env 0, numpy or torch)."""
+    return Frame(step, sim.robot_pose[0].copy(), sim.humans.pos[0].copy(), bool((hit_id == HIT_HUMANOID).any()),
+                 int(behaviour), depth)
 
 
 def draw_frame(ax, scene, frame: Frame, trail: np.ndarray, hfov_deg: float, max_depth: float):

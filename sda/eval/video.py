@@ -15,16 +15,13 @@ import torch
 from matplotlib.figure import Figure
 from torchrl.envs.utils import ExplorationType, set_exploration_type, step_mdp
 
-from sda.envs.render import Frame, FramePainter, draw_frame
+from sda.envs.render import Frame, FramePainter, draw_frame, sim_frame
 from sda.envs.torchrl_env import base_env
-from sda.sim.raycast import HIT_HUMANOID
 
 
 def _frame(sim, td, step: int) -> Frame:
-    """Sub-env 0's frame: poses from the simulator (every humanoid), sensing from ``td``."""
-    return Frame(step, sim.robot_pose[0].copy(), sim.humans.pos[0].copy(),
-                 bool((td["hit_id"][0] == HIT_HUMANOID).any()), int(td["behaviour"][0]),
-                 td["depth"][0, 0].numpy().copy())
+    """Sub-env 0's frame, sensing from ``td``."""
+    return sim_frame(sim, step, td["hit_id"][0], td["behaviour"][0], td["depth"][0, 0].numpy().copy())
 
 
 @torch.no_grad()
