@@ -5,12 +5,16 @@ more) variants of the training settings and compare their logged curves by quart
     python benchmarks/learning_curves.py --variants sync,bf16 --out results/learning_curves  # keep the CSVs
     python benchmarks/learning_curves.py --exp baseline_hgps --frames 49152 --seeds 0,1,2 \
         env.num_scenes=1 env.max_steps=64 env.start_hidden=false   # any train.py overrides after the flags
+    python benchmarks/learning_curves.py --stage1 results/study/traj20_robot_seed0 --exp traj20_robot \
+        --variants adapter_envs32,adapter_envs64 --frames 204800 env=search ...   # stage 2: the adapter
 
 Every run is ``train.py +exp=EXP logger=csv`` with the given frames and seed, one checkpoint
 per quarter; only the variant's overrides (VARIANTS) differ. Printed per variant: the mean
 over seeds of each curve's mean in each quarter of the run (episode return, F, critic
 explained variance), and for the last quarter's return each seed's value and Welch's
-t-test between the first variant and each other one. A collector that lags the policy
+t-test between the first variant and each other one. With ``--stage1 RUN`` every run is
+stage 2 on that stage-1 run, and the curves are the adapter's (held-out MSE and cosine of
+z_hat at each checkpoint, training MSE); the test is on the last quarter's held-out MSE. A collector that lags the policy
 (``overlapped``) or bfloat16 arithmetic cannot give the same curve bit for bit; what
 matters is whether it learns as much per frame.
 """
@@ -41,7 +45,13 @@ VARIANTS = {
     # study trained with) and after (64 x 32, 4/8 channels: 1.6x the frames/s on an AVX2 CPU)
     "envs32x64_cnn8": ["algo.num_envs=32", "algo.rollout_steps=64", "model.cnn_channels=8"],
     "envs64x32_cnn4": ["algo.num_envs=64", "algo.rollout_steps=32", "model.cnn_channels=4"],
+    # stage 2 (with --stage1): the adapter's collection batch, before (32 sub-envs, each
+    # sample replayed 4 times by 8 updates of 512) and after (64 sub-envs, replayed twice)
+    "adapter_envs32": ["stage2.num_envs=32", "stage2.updates_per_batch=8"],
+    "adapter_envs64": ["stage2.num_envs=64", "stage2.updates_per_batch=8"],
 }
+# with --stage1: the adapter's curves (held-out scores at each checkpoint, training loss)
+STAGE2_CURVES = {"held-out mse": "heldout/mse", "held-out cosine": "heldout/cosine", "train mse": "train/mse"}
 
 
 def quarter_means(run_dir: Path, name: str, frames: int) -> list[float]:
@@ -54,8 +64,9 @@ def quarter_means(run_dir: Path, name: str, frames: int) -> list[float]:
 
 
 def train(variant: str, seed: int, frames: int, exp: str, run_dir: Path, threads: int, overrides: list[str]):
+    quarter = frames // QUARTERS
     cmd = [sys.executable, "train.py", f"+exp={exp}", "logger=csv", "logger.progress=false", f"seed={seed}",
-           f"total_frames={frames}", f"checkpoint_every={frames // QUARTERS}", *VARIANTS[variant],
+           f"total_frames={frames}", f"checkpoint_every={quarter}", *VARIANTS[variant],
            f"threads={threads}", f"hydra.run.dir={run_dir}", *overrides]
     proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
     if proc.returncode != 0:
@@ -71,6 +82,7 @@ def main():
     parser.add_argument("--exp", default="traj20", help="the conf/exp row every run trains")
     parser.add_argument("--threads", type=int, default=0, help="torch threads per run (0: train.py's default)")
     parser.add_argument("--out", default="", help="keep the runs here (default: a temporary folder)")
+    parser.add_argument("--stage1", default="", help="train stage 2 (the adapter) on this stage-1 run directory")
     parser.add_argument("overrides", nargs="*", help="more train.py overrides, the same for every run")
     args = parser.parse_args()
     seeds = [int(s) for s in args.seeds.split(",")]
@@ -80,30 +92,32 @@ def main():
         parser.error(f"--variants: unknown {unknown}; choose from {list(VARIANTS)}")
     if args.frames % 8192:
         parser.error(f"--frames {args.frames}: use a multiple of 8,192 (4 quarters of whole 2,048-frame batches)")
+    curves, judged = (STAGE2_CURVES, "held-out mse") if args.stage1 else (CURVES, "return")
+    overrides = [*args.overrides, *(["stage=2", f"stage1_checkpoint={args.stage1}"] if args.stage1 else [])]
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(args.out or tmp)
         last: dict[str, list[float]] = {}
         for variant in variants:
-            means = {label: [] for label in CURVES}
+            means = {label: [] for label in curves}
             for seed in seeds:
                 run_dir = out / f"{variant}_seed{seed}"
-                train(variant, seed, args.frames, args.exp, run_dir, args.threads, args.overrides)
-                for label, name in CURVES.items():
+                train(variant, seed, args.frames, args.exp, run_dir, args.threads, overrides)
+                for label, name in curves.items():
                     means[label].append(quarter_means(run_dir, name, args.frames))
-            last[variant] = [q[-1] for q in means["return"]]
+            last[variant] = [q[-1] for q in means[judged]]
             for label, per_seed in means.items():
                 by_quarter = [statistics.fmean(values) for values in zip(*per_seed)]
                 print(f"{variant:16s} {label:20s} by quarter: {' '.join(f'{v:8.3f}' for v in by_quarter)}",
                       flush=True)
     reference = variants[0]
     for variant in variants:
-        line = f"last-quarter return, {variant}: seeds {' '.join(f'{v:.2f}' for v in last[variant])}"
+        line = f"last-quarter {judged}, {variant}: seeds {' '.join(f'{v:.4g}' for v in last[variant])}"
         if variant != reference and len(seeds) > 1:
             test = stats.ttest_ind(last[variant], last[reference], equal_var=False)
-            line += f"; vs {reference}: {statistics.fmean(last[variant]) - statistics.fmean(last[reference]):+.2f}" \
+            line += f"; vs {reference}: {statistics.fmean(last[variant]) - statistics.fmean(last[reference]):+.4g}" \
                     f" (Welch p {test.pvalue:.2f})"
         print(line)
-    print(f"+exp={args.exp} {' '.join(args.overrides)}, {args.frames} frames per run, seeds {seeds}")
+    print(f"+exp={args.exp} {' '.join(overrides)}, {args.frames} frames per run, seeds {seeds}")
 
 
 if __name__ == "__main__":

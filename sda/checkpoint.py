@@ -6,6 +6,10 @@
   (a full disk) deletes its partial file and stops naming the path, the free space and
   the last good checkpoint; stale temporary files are swept at start. Resuming skips an
   unreadable newest checkpoint for the previous kept one, and says so.
+* Beside a checkpoint ``ckpt_F.pt`` a run may keep sidecars ``ckpt_F<suffix>`` (stage 2's
+  replay buffer ``.replay``, an interrupted run's env state ``.run``): written before the
+  checkpoint that names them, with their sha256 in it, and rotated with it. They are read
+  only to resume the run directory they belong to, and only when their digest matches.
 * ``claim_run_dir`` holds a lock on a run directory for as long as a run writes there
   (a second process refuses at once) and refuses a fresh start into a directory that
   already holds a run's outputs.
@@ -16,6 +20,7 @@ from __future__ import annotations
 import contextlib
 import copy
 import fcntl
+import hashlib
 import logging
 import os
 import shutil
@@ -43,16 +48,27 @@ class Checkpoints:
         self.keep = keep
 
     def sweep_partial(self):
-        """Delete temporary files a killed or failed write left behind."""
-        for tmp in self.folder.glob(f"{PREFIX}*.tmp") if self.folder.is_dir() else []:
-            log.warning("removing %s, a partial checkpoint from an earlier write", tmp)
-            tmp.unlink()
+        """Delete temporary files a killed or failed write left behind, and sidecars whose
+        checkpoint is gone."""
+        if not self.folder.is_dir():
+            return
+        for tmp in self.folder.glob(f"{PREFIX}*.tmp"):
+            log.warning("removing %s, a partial checkpoint or sidecar from an earlier write", tmp)
+            remove_path(tmp)
+        for sidecar in self.folder.glob(f"{PREFIX}*.*"):
+            if sidecar.suffix != ".pt" and not sidecar.with_suffix(".pt").exists():
+                log.warning("removing %s, a sidecar without its checkpoint", sidecar)
+                remove_path(sidecar)
 
-    def save(self, state: dict, frames: int) -> Path:
+    def save(self, state: dict, frames: int, sidecars: dict | None = None) -> Path:
+        """Write ``state`` as ``ckpt_<frames>.pt``; ``sidecars`` maps a suffix to a function
+        that writes that sidecar (a file or a folder) at the path it is given."""
         self.folder.mkdir(parents=True, exist_ok=True)
         path = self.folder / f"{PREFIX}{frames:012d}.pt"
         tmp = path.with_suffix(".tmp")
         try:
+            state = {**state, "sidecars": {suffix: write_sidecar(sidecar_path(path, suffix), write)
+                                           for suffix, write in (sidecars or {}).items()}}
             torch.save(state, tmp)
             os.replace(tmp, path)
         except (OSError, RuntimeError) as err:
@@ -61,7 +77,7 @@ class Checkpoints:
                           f"{free_mib(self.folder):.1f} MiB free on its disk; "
                           f"the last good checkpoint is {self.latest() or 'none'}") from err
         for old in self.all()[:-self.keep]:
-            old.unlink()
+            remove_with_sidecars(old)
         return path
 
     def all(self) -> list[Path]:
@@ -84,6 +100,64 @@ class Checkpoints:
                 else:
                     raise
         return None
+
+
+def sidecar_path(checkpoint: Path, suffix: str) -> Path:
+    return Path(checkpoint).with_suffix(suffix)
+
+
+def remove_path(path: Path):
+    if path.is_dir():
+        shutil.rmtree(path)
+    else:
+        path.unlink(missing_ok=True)
+
+
+def remove_with_sidecars(checkpoint: Path):
+    for sidecar in checkpoint.parent.glob(f"{checkpoint.stem}.*"):
+        if sidecar != checkpoint:
+            remove_path(sidecar)
+    checkpoint.unlink(missing_ok=True)
+
+
+def tree_digest(path: Path) -> str:
+    """sha256 over a file, or over a folder's relative file names and contents."""
+    digest = hashlib.sha256()
+    files = sorted(p for p in path.rglob("*") if p.is_file()) if path.is_dir() else [path]
+    for file in files:
+        if path.is_dir():
+            digest.update(str(file.relative_to(path)).encode())
+        with open(file, "rb") as handle:
+            for block in iter(lambda: handle.read(1 << 20), b""):
+                digest.update(block)
+    return digest.hexdigest()
+
+
+def write_sidecar(path: Path, write) -> str:
+    """Write a sidecar through a temporary name and return its digest."""
+    tmp = path.with_name(path.name + ".tmp")
+    remove_path(tmp)
+    write(tmp)
+    digest = tree_digest(tmp)
+    remove_path(path)
+    os.replace(tmp, path)
+    return digest
+
+
+def read_sidecar(checkpoint: Path, state: dict, suffix: str) -> Path | None:
+    """The sidecar ``suffix`` of a checkpoint, when the checkpoint names it and its
+    digest still matches (None when it names none); a missing or altered sidecar is an
+    error that names it."""
+    digest = state.get("sidecars", {}).get(suffix)
+    if digest is None:
+        return None
+    path = sidecar_path(checkpoint, suffix)
+    if not path.exists():
+        raise FileNotFoundError(f"{checkpoint} names its sidecar {path.name}, which is missing")
+    if tree_digest(path) != digest:
+        raise ValueError(f"{path} does not match the digest its checkpoint {checkpoint.name} recorded: "
+                         "it was changed after the run wrote it, and is not read")
+    return path
 
 
 def free_mib(folder: Path) -> float:
@@ -294,9 +368,14 @@ def finalize(run_dir) -> Path:
     if found is None:
         raise FileNotFoundError(f"{run_dir}: no checkpoint under {checkpoints.folder} to finalize")
     path, state = found
-    state.pop("optimizer", None)
+    for key in ("optimizer", "sidecars", "interrupted"):
+        state.pop(key, None)
     state["finalized"] = True
-    return checkpoints.save(state, int(state["frames"]))  # replaces the same name atomically
+    saved = checkpoints.save(state, int(state["frames"]))  # replaces the same name atomically
+    for sidecar in saved.parent.glob(f"{saved.stem}.*"):
+        if sidecar != saved:
+            remove_path(sidecar)
+    return saved
 
 
 def main(argv=None):

@@ -9,7 +9,7 @@ stage: 2
 stage1_checkpoint: results/study/${exp_name}_seed${seed}
 total_frames: 1024000
 checkpoint_every: 102400
-# The batch shape and CNN the study trained with (the defaults before they became
+# The batch shapes and CNN the study trained with (the defaults before they became
 # 64 sub-envs x 32 steps and 4/8 channels): its runs resume and feed stage 2 unchanged.
 algo:
   num_envs: 32
@@ -17,6 +17,8 @@ algo:
 model:
   cnn_channels: 8
   cnn_precision: float32
+stage2:
+  num_envs: 32  # the stage-2 default before it became 64
 logger:
   backends: [csv]
   progress: false

@@ -15,7 +15,7 @@ from sda.transforms.stack import TransformsConfig
 MODEL = ModelConfig(hidden_size=16, cnn_channels=4, perception_dim=16, traj_hidden=32, latent_dim=8)
 SIM = make_config(num_scenes=1, max_steps=60)
 S2 = Stage2Config(history=5, width=16, num_envs=4, rollout_steps=16, batch_size=64, buffer_size=2000,
-                  updates_per_batch=16, heldout_steps=16)
+                  updates_per_batch=16, heldout_steps=16, heldout_envs=4)
 CONFIG = TrainConfig(total_frames=64, checkpoint_every=64, env=SIM, transforms=TransformsConfig(traj_length=5),
                      model=MODEL, algo=PPOConfig(num_envs=4, rollout_steps=16), stage2=S2)
 

@@ -157,3 +157,94 @@ def test_import_sda_registers_the_ids_without_torch_torchrl_or_mujoco():
             "print(sorted(m for m in ('torch', 'torchrl', 'tensordict', 'mujoco', 'numba') if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
+
+
+def assert_same(a, b, where="result"):
+    """Equal, NaN equal to NaN, through gymnasium's nested dicts and object arrays."""
+    if isinstance(a, dict):
+        assert set(a) == set(b), f"{where}: keys {sorted(a)} != {sorted(b)}"
+        for key in a:
+            assert_same(a[key], b[key], f"{where}[{key!r}]")
+    elif isinstance(a, (tuple, list)) or (isinstance(a, np.ndarray) and a.dtype == object):
+        assert len(a) == len(b), where
+        for i, (x, y) in enumerate(zip(a, b)):
+            assert_same(x, y, f"{where}[{i}]")
+    else:
+        np.testing.assert_array_equal(a, b, err_msg=where)
+
+
+def make_vec(mode: str, num_envs: int = 3, max_steps: int = 40):
+    from gymnasium.vector import AutoresetMode
+    extra = {} if mode == "vector_entry_point" else {"vector_kwargs": {"autoreset_mode": AutoresetMode.SAME_STEP}}
+    return gym.make_vec(sda.ENV_ID, num_envs=num_envs, vectorization_mode=mode, max_steps=max_steps,
+                        max_episode_steps=max_steps, **extra)
+
+
+def test_vector_entry_point_is_the_batched_simulator_and_matches_sync_vector_env_step_for_step():
+    from gymnasium.vector import AutoresetMode, VectorEnv
+
+    from sda.envs.vector_env import SocialNavVectorEnv
+    vec, sync = make_vec("vector_entry_point"), make_vec("sync")
+    assert isinstance(vec, VectorEnv) and isinstance(vec.unwrapped, SocialNavVectorEnv)
+    assert vec.metadata["autoreset_mode"] is AutoresetMode.SAME_STEP
+    assert vec.single_observation_space == sync.single_observation_space
+    assert vec.observation_space == sync.observation_space and vec.action_space == sync.action_space
+    assert_same(vec.reset(seed=3), sync.reset(seed=3), "reset")
+    vec.action_space.seed(0)
+    ends = 0
+    for t in range(90):  # two and a quarter 40-step episodes per sub-env
+        actions = vec.action_space.sample()
+        out = vec.step(actions)
+        assert_same(out, sync.step(actions), f"step {t}")
+        assert vec.observation_space.contains(out[0])
+        ends += int((out[2] | out[3]).sum())
+        if (out[2] | out[3]).any():
+            info = out[4]
+            assert info["_final_obs"].tolist() == (out[2] | out[3]).tolist()
+            assert info["episode_id"][info["_final_obs"]].min() >= 0  # the new episode's id
+    assert ends >= 6  # every sub-env ended at least twice, so autoreset was compared too
+
+
+def test_vector_env_replays_given_episodes_and_names_bad_input():
+    vec = make_vec("vector_entry_point", num_envs=2)
+    obs, info = vec.reset(options={"episode_id": [5, 7]})
+    assert info["episode_id"].tolist() == [5, 7]
+    single, _ = gym.make(sda.ENV_ID).reset(options={"episode_id": 7})
+    np.testing.assert_array_equal(obs["depth"][1], single["depth"])
+    with pytest.raises(ValueError, match="one id per sub-env"):
+        vec.reset(options={"episode_id": [5]})
+    with pytest.raises(ValueError, match="unknown reset option"):
+        vec.reset(options={"episodes": [5, 7]})
+    with pytest.raises(ValueError, match=r"actions must have shape \(2, 2\)"):
+        vec.step(np.zeros((3, 2), np.float32))
+    with pytest.raises(ValueError, match="NaN or inf"):
+        vec.step(np.array([[0.0, np.nan], [0.0, 0.0]], np.float32))
+    with pytest.raises(ValueError, match="does not render"):
+        gym.make_vec(sda.ENV_ID, num_envs=2, vectorization_mode="vector_entry_point", render_mode="rgb_array")
+
+
+def test_vector_env_truncates_at_max_episode_steps_like_time_limit():
+    vec = gym.make_vec(sda.ENV_ID, num_envs=2, vectorization_mode="vector_entry_point", max_episode_steps=5)
+    vec.reset(seed=0)
+    for _ in range(4):
+        _, _, terminated, truncated, _ = vec.step(np.zeros((2, 2), np.float32))
+        assert not truncated.any()
+    _, _, terminated, truncated, info = vec.step(np.zeros((2, 2), np.float32))
+    assert (truncated | terminated).all() and info["_final_obs"].all()
+    assert "episode_metrics" not in info["final_info"]  # cut by the limit, as TimeLimit: the task did not end it
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("mode", ["vector_entry_point", "sync"])
+def test_a_cleanrl_style_ppo_loop_trains_on_the_vector_env_unchanged(mode):
+    import importlib.util
+    from pathlib import Path
+    path = Path(__file__).resolve().parents[1] / "examples" / "cleanrl_ppo.py"
+    spec = importlib.util.spec_from_file_location("cleanrl_ppo", path)
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    result = example.train(example.parse_args(["--vectorization", mode, "--total-timesteps", "4096",
+                                               "--num-envs", "8", "--num-steps", "32", "--max-steps", "64",
+                                               "--env-id", "sda/SocialNavEasy-v0"]))
+    assert result["episodes"] >= 8 * 4096 // (8 * 64) - 8  # episodes ended and were reset throughout
+    assert np.isfinite(result["first_quarter_return"]) and np.isfinite(result["last_quarter_return"])

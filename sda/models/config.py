@@ -88,7 +88,7 @@ class Stage2Config(CheckedConfig):
     adapter_precision: str = "auto"
     act_with: str = "z_hat"  # deploy with the adapter's latent (DAgger); "z": with the true one
     hold_every: int = 1  # refresh the adapter's latent every k steps
-    num_envs: int = 32  # sub-envs collecting data
+    num_envs: int = 64  # sub-envs collecting data (the study's stage-2 runs: 32)
     rollout_steps: int = 32  # steps per sub-env per batch
     buffer_size: int = 50_000  # (history, z) samples, kept on disk (LazyMemmapStorage)
     batch_size: int = 512  # samples per adapter update
@@ -97,6 +97,7 @@ class Stage2Config(CheckedConfig):
     loss: str = "mse"  # "mse" (the paper) or "relative": each sample's squared error over |z|^2
     expert_share: float = 0.0  # DAgger's beta: share of collection sub-envs acting with the true z (paper: 0)
     heldout_steps: int = 128  # steps of val-split episodes scored at each checkpoint
+    heldout_envs: int = 32  # sub-envs of that scoring (fixed episodes, whatever num_envs is)
 
     @property
     def frames_per_batch(self) -> int:
@@ -104,7 +105,7 @@ class Stage2Config(CheckedConfig):
 
     def validate(self):
         for key in ("history", "width", "depth", "hold_every", "num_envs", "rollout_steps", "buffer_size",
-                    "batch_size", "updates_per_batch", "heldout_steps"):
+                    "batch_size", "updates_per_batch", "heldout_steps", "heldout_envs"):
             self.require(getattr(self, key) >= 1, key, "must be >= 1")
         self.require(self.act_with in ACT_WITH, "act_with", f"one of {ACT_WITH}")
         self.require(self.adapter_precision in PRECISIONS, "adapter_precision", f"one of {sorted(PRECISIONS)}")

@@ -9,10 +9,14 @@
     sda-train +exp=traj20 stage=2 stage1_checkpoint=outputs/<stage-1 run> total_frames=5000000
 
 Outputs (CSV curves, wandb offline run, checkpoints) go to Hydra's run directory.
+SIGTERM, SIGINT or SIGUSR1 stops a run at the next batch boundary with a checkpoint and
+exit code 75 (``EXIT_INTERRUPTED``); ``resume=auto`` then continues it.
 """
 
 from __future__ import annotations
 
+import logging
+import sys
 from pathlib import Path
 
 import hydra
@@ -25,10 +29,11 @@ from sda.config import apply_threads, launcher_jobs, register_configs, train_con
 from sda.resources import config_dirs
 from sda.train.distributed import close, init_ranks, same_on_all_ranks
 from sda.train.logs import RunLogger, write_run_info
-from sda.train.segments import run_training
+from sda.train.segments import EXIT_INTERRUPTED, TrainingInterrupted, run_training
 from sda.train.stage1 import Stage1Trainer
 from sda.train.stage2 import Stage2Trainer
 
+log = logging.getLogger(__name__)
 register_configs()
 TRAINERS = {1: Stage1Trainer, 2: Stage2Trainer}  # cfg.stage -> trainer
 
@@ -45,22 +50,29 @@ def main(node: DictConfig) -> None:
     cfg = train_config(node)
     threads = apply_threads(cfg.threads, launcher_jobs())
     ranks = init_ranks(cfg.device)  # torchrun: DD-PPO over ranks
+    interrupted = None
     try:
         out_dir = Path(same_on_all_ranks(HydraConfig.get().runtime.output_dir, "run directory", ranks))
         same_on_all_ranks(cfg.to_dict(), "config", ranks)
         # rank 0 owns the run directory; the others log beside it, for debugging
         own_dir = out_dir if ranks.main else out_dir / f"rank{ranks.rank}"
-        log = cfg.logger
+        logging_cfg = cfg.logger
         resume = resume_wanted(cfg.resume, out_dir)
         with claim_run_dir(own_dir, resume, "training run"):
             write_run_info(own_dir, cfg.device, threads)
-            logger = RunLogger(own_dir, cfg.exp_name, log.backends if ranks.main else ["csv"], log.project,
-                               log.wandb_mode, log.progress and ranks.main, config=cfg.to_dict(),
+            logger = RunLogger(own_dir, cfg.exp_name, logging_cfg.backends if ranks.main else ["csv"],
+                               logging_cfg.project, logging_cfg.wandb_mode, logging_cfg.progress and ranks.main,
+                               config=cfg.to_dict(),
                                group=run_group(cfg.exp_name),
                                tags=[cfg.exp_name, f"stage{cfg.stage}", f"seed{cfg.seed}"])
             try:
                 run_training(TRAINERS[cfg.stage](cfg, out_dir, logger, ranks), resume)
+            except TrainingInterrupted as stopped:
+                interrupted = stopped
             finally:
                 logger.close()
     finally:
         close(ranks)
+    if interrupted is not None:  # after the lock and the process group are released
+        log.warning("%s", interrupted)
+        sys.exit(EXIT_INTERRUPTED)

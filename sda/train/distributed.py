@@ -69,6 +69,16 @@ def average_gradients(parameters, ranks: Ranks):
             p.grad /= ranks.world
 
 
+def any_rank(flag: bool, ranks: Ranks) -> bool:
+    """Whether ``flag`` holds on any rank, so that all ranks stop at the same batch (a stop
+    signal reaches each rank at its own moment)."""
+    if ranks.world == 1:
+        return flag
+    value = torch.tensor([float(flag)])
+    dist.all_reduce(value, op=dist.ReduceOp.MAX)
+    return bool(value.item())
+
+
 def weights_digest(module: torch.nn.Module) -> str:
     h = hashlib.sha256()
     for value in module.state_dict().values():

@@ -6,15 +6,25 @@ run draws from (envs, noise, torch) from (seed, segment) and resets all sub-envs
 ends with an atomic checkpoint. So a killed run resumed with ``resume=true`` replays
 exactly the curve of an uninterrupted one (the price: episodes are truncated at segment
 ends, which GAE treats as truncation, not termination); the ``overlapped`` and
-``distributed`` collectors cannot be reseeded mid-run and give that exactness up. A stage fills in
-``make_env_factory``, ``policy``, ``train_batch`` and the trainable state.
+``distributed`` collectors cannot be reseeded mid-run and give that exactness up.
+
+SIGTERM, SIGINT and SIGUSR1 (what SLURM sends before it ends or requeues a job) stop a
+run at the next batch boundary: it writes a checkpoint there and exits with
+``EXIT_INTERRUPTED`` (75). With the sync collector in one process that checkpoint also
+keeps the env's state and the collector's carried tensordict (a ``.run`` sidecar), so a
+resumed run goes on mid-segment exactly as if it had never stopped; otherwise the rest of
+that segment is collected from a fresh seed. A second signal stops at once.
+
+A stage fills in ``make_env_factory``, ``policy``, ``train_batch`` and the trainable state.
 """
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import logging
 import math
+import signal
 import socket
 import time
 from pathlib import Path
@@ -26,12 +36,53 @@ from torchrl.collectors.distributed import DistributedCollector
 from torchrl.weight_update import SharedMemWeightSyncScheme
 from tqdm import tqdm
 
-from sda.checkpoint import STRUCTURAL, Checkpoints, check_compatible
+from sda.checkpoint import STRUCTURAL, Checkpoints, check_compatible, read_sidecar
 from sda.config import COLLECTOR_NAMES, PPOConfig, TrainConfig
-from sda.train.distributed import Ranks, check_in_sync
+from sda.train.distributed import Ranks, any_rank, check_in_sync
 from sda.train.logs import RunLogger
 
 log = logging.getLogger(__name__)
+
+EXIT_INTERRUPTED = 75  # sysexits' EX_TEMPFAIL: "try again"; a requeued job resumes
+STOP_SIGNALS = (signal.SIGTERM, signal.SIGINT, signal.SIGUSR1)
+RUN_STATE = ".run"  # the sidecar of an interrupted run's env state
+
+
+class TrainingInterrupted(Exception):
+    """A stop signal ended the run after it wrote a checkpoint; resume continues it."""
+
+    def __init__(self, signal_name: str, checkpoint: Path | None):
+        super().__init__(f"{signal_name}: stopped at a batch boundary after writing {checkpoint}; "
+                         "continue with resume=true (or resume=auto)")
+        self.checkpoint = checkpoint
+
+
+class StopSignals:
+    """Catch the stop signals while a run trains: the first one asks the loop to stop at
+    the next batch boundary (``requested`` names it), a second one stops at once."""
+
+    def __init__(self):
+        self.requested: str | None = None
+        self._previous: dict = {}
+
+    def _handle(self, signum, frame):
+        name = signal.Signals(signum).name
+        if self.requested is not None:
+            raise KeyboardInterrupt(f"{name} again: stopping at once, without a checkpoint")
+        self.requested = name
+        log.warning("%s: writing a checkpoint at the next batch boundary, then stopping (send it again to stop "
+                    "at once)", name)
+
+    def __enter__(self):
+        try:
+            self._previous = {sig: signal.signal(sig, self._handle) for sig in STOP_SIGNALS}
+        except ValueError:  # not the main thread (a launcher's worker thread): the default handlers stay
+            log.warning("stop signals cannot be caught outside the main thread; a signal stops this run at once")
+        return self
+
+    def __exit__(self, *exc):
+        for sig, handler in self._previous.items():
+            signal.signal(sig, handler)
 
 EPISODE_METRICS = ("S", "SPS", "F", "CR", "ES", "first_encounter_step", "FD")
 
@@ -167,6 +218,8 @@ class SegmentedTrainer:
         self.checkpoints.sweep_partial()
         self.frames = 0
         self.segment = 0
+        self.batch_in_segment = 0  # > 0 only while resuming a run interrupted mid-segment
+        self.run_state: dict | None = None  # that run's env and collector state, when it kept them
         self.last_return = math.nan  # shown on the progress bar until an episode ends
         total, per_segment = cfg.batches
         self.total_batches = max(total // ranks.world, 1)  # batches per rank
@@ -196,6 +249,13 @@ class SegmentedTrainer:
     def on_segment_end(self):
         """Called after each segment, before its checkpoint is written."""
 
+    def checkpoint_sidecars(self) -> dict:
+        """Suffix -> writer of the files a checkpoint keeps beside it (see ``Checkpoints.save``)."""
+        return {}
+
+    def load_sidecars(self, checkpoint: Path, state: dict):
+        """Read what ``checkpoint_sidecars`` wrote beside a checkpoint being resumed."""
+
     # ----------------------------------------------------------------- state
     def state_dict(self) -> dict:
         return {**self.trainable_state(), "frames": self.frames, "segment": self.segment,
@@ -218,9 +278,15 @@ class SegmentedTrainer:
             self.resume_finalized(path, int(state["frames"]))
             return
         self.load_trainable_state(state)
+        self.load_sidecars(path, state)
         self.frames, self.segment = int(state["frames"]), int(state["segment"])
+        self.batch_in_segment = int(state.get("batch_in_segment", 0))
+        run_state = read_sidecar(path, state, RUN_STATE)
+        if run_state is not None:  # our own file, its digest checked: the env objects need a full unpickle
+            self.run_state = torch.load(run_state, map_location="cpu", weights_only=False)
         self.logger.truncate(self.frames)
-        log.info("resumed from %s at %d frames", path, self.frames)
+        log.info("resumed from %s at %d frames%s", path, self.frames,
+                 f", batch {self.batch_in_segment} of segment {self.segment}" if self.batch_in_segment else "")
 
     def resume_finalized(self, path: Path, frames: int):
         total_frames = self.total_batches * self.frames_per_batch * self.ranks.world
@@ -245,11 +311,33 @@ class SegmentedTrainer:
 
     def start_segment(self, collector):
         """Reseed envs, noise and torch from (seed, segment) and restart every sub-env, so
-        a segment plays the same whether the run was resumed before it or not."""
-        seed = self.rank_seed()
+        a segment plays the same whether the run was resumed before it or not. Resuming
+        mid-segment, the interrupted run's env state continues it instead; without one
+        (other collectors, several ranks) the rest of the segment gets a seed of its own."""
+        if self.batch_in_segment and self.run_state is not None:
+            collector.env.load_run_state(self.run_state["env"])
+            collector._carrier = self.run_state["carrier"]
+            torch.set_rng_state(self.run_state["torch_rng"])
+            self.run_state = None
+            return
+        seed = self.rank_seed() + 7_919 * self.batch_in_segment
         torch.manual_seed(seed)
         collector.set_seed(seed)
         collector.reset()
+
+    def keeps_run_state(self) -> bool:
+        """Whether an interrupted checkpoint can hold the env state: one process, sync collector."""
+        return self.collection.collector == "sync" and self.ranks.world == 1
+
+    def save_interrupted(self, collector, signal_name: str) -> Path:
+        """A checkpoint at this batch boundary, mid-segment, with the env state when it can."""
+        state = {**self.state_dict(), "batch_in_segment": self.batch_in_segment, "interrupted": signal_name}
+        sidecars = self.checkpoint_sidecars()
+        if self.keeps_run_state():
+            run_state = {"env": collector.env.run_state(), "carrier": collector._carrier,
+                         "torch_rng": torch.get_rng_state()}
+            sidecars[RUN_STATE] = functools.partial(torch.save, run_state)
+        return self.checkpoints.save(state, self.frames, sidecars)
 
     def train(self):
         total_frames = self.total_batches * self.frames_per_batch * self.ranks.world
@@ -258,29 +346,46 @@ class SegmentedTrainer:
         bar = tqdm(total=total_frames, initial=self.frames, unit="frames", disable=not self.logger.progress,
                    dynamic_ncols=True)
         collector = self.make_collector()
-        try:
+        with StopSignals() as stop, contextlib.ExitStack() as cleanup:
+            cleanup.callback(bar.close)
+            cleanup.callback(collector.shutdown)
             batches = iter(collector)
             while self.frames < total_frames:
                 self.start_segment(collector)
                 done = self.frames // (self.frames_per_batch * self.ranks.world)
-                todo = min(self.segment_batches, self.total_batches - done)
-                for _ in range(todo):
+                todo = min(self.segment_batches - self.batch_in_segment, self.total_batches - done)
+                for i in range(todo):
                     started = time.perf_counter()
                     data = next(batches)
                     self.train_batch(data.to(self.device), bar, time.perf_counter() - started)
                     collector.update_policy_weights_()
+                    self.batch_in_segment += 1
+                    if i < todo - 1 and any_rank(stop.requested is not None, self.ranks):  # mid-segment
+                        self.stop_here(self.save_interrupted(collector, stop.requested) if self.ranks.main else None,
+                                       stop.requested)
+                self.batch_in_segment = 0
                 self.segment += 1
                 self.on_segment_end()
                 check_in_sync(self.synced_module(), self.ranks)
-                if self.ranks.main:
-                    state = self.state_dict()
-                    log.info("checkpoint %s", self.checkpoints.save(state, self.frames))
-                    if self.cfg.snapshot_every and self.frames % self.cfg.snapshot_every == 0:
-                        state.pop("optimizer", None)
-                        log.info("snapshot %s", self.snapshots.save(state, self.frames))
-        finally:
-            collector.shutdown()
-            bar.close()
+                path = self.save_segment_end() if self.ranks.main else None
+                if any_rank(stop.requested is not None, self.ranks) and self.frames < total_frames:
+                    self.stop_here(path, stop.requested)
+
+    def save_segment_end(self) -> Path:
+        state = self.state_dict()
+        path = self.checkpoints.save(state, self.frames, self.checkpoint_sidecars())
+        log.info("checkpoint %s", path)
+        if self.cfg.snapshot_every and self.frames % self.cfg.snapshot_every == 0:
+            state.pop("optimizer", None)
+            log.info("snapshot %s", self.snapshots.save(state, self.frames))
+        return path
+
+    def stop_here(self, path: Path | None, signal_name: str | None):
+        """End the run after the checkpoint ``path`` (None on the ranks that write none)."""
+        signal_name = signal_name or "a stop signal on another rank"
+        check_in_sync(self.synced_module(), self.ranks)
+        log.warning("%s: checkpoint %s written at %d frames; stopping", signal_name, path, self.frames)
+        raise TrainingInterrupted(signal_name, path)
 
     def log_batch(self, stats: dict, frames: int, bar, seconds: float, collect_seconds: float):
         """Count the frames (of all ranks), log the batch's scalars and move the progress bar."""

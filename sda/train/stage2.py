@@ -7,14 +7,18 @@ stored in a TorchRL replay buffer on disk (``LazyMemmapStorage``, so it can outg
 memory) and drawn in minibatches for an MSE loss. Only psi trains; every stage-1 weight is
 frozen. At each checkpoint the latent is also scored on val-split episodes (MSE, cosine).
 
-Resume restores psi, its optimiser and the RNG; the replay buffer restarts empty, so a
-resumed stage-2 curve is close to, not identical with, an uninterrupted one.
+Every checkpoint keeps the replay buffer beside it (TorchRL's ``dumps``, a ``.replay``
+sidecar of up to ``buffer_size`` samples: about 0.5 GB at the defaults), so a resumed
+stage 2 continues with the same buffer, psi, optimiser and RNG, as if never stopped. A
+checkpoint written before buffers were kept resumes with an empty buffer, and says so.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import functools
+import logging
+import shutil
 import time
 from pathlib import Path
 
@@ -23,7 +27,7 @@ from tensordict import TensorDict
 from torch import nn
 from torchrl.data import LazyMemmapStorage, TensorDictReplayBuffer
 
-from sda.checkpoint import STAGE2_STRUCTURAL, STRUCTURAL, check_compatible
+from sda.checkpoint import STAGE2_STRUCTURAL, STRUCTURAL, check_compatible, read_sidecar
 from sda.config import TrainConfig
 from sda.models.config import LATENT_LOSSES
 from sda.models.loading import load_agent
@@ -33,6 +37,8 @@ from sda.train.logs import RunLogger
 from sda.train.segments import SegmentedTrainer
 from sda.transforms.stack import make_env
 
+log = logging.getLogger(__name__)
+REPLAY = ".replay"  # the checkpoint sidecar holding the replay buffer
 
 def relative_mse(z_hat: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
     """Each sample's squared error over its |z|^2, averaged: the paper's MSE is ruled by
@@ -78,9 +84,10 @@ class Stage2Trainer(SegmentedTrainer):
         self.latent_loss = LOSSES[stage2.loss]
         self.psi = AdapterInput(self.adapter)
         self.optim = torch.optim.Adam(self.adapter.parameters(), lr=stage2.lr)
+        scratch = self.out_dir / "replay" / f"rank{ranks.rank}"
+        shutil.rmtree(scratch, ignore_errors=True)  # a killed run's working copy; checkpoints keep their own
         self.buffer = TensorDictReplayBuffer(
-            storage=LazyMemmapStorage(stage2.buffer_size, scratch_dir=self.out_dir / "replay" / f"rank{ranks.rank}",
-                                      device="cpu"),
+            storage=LazyMemmapStorage(stage2.buffer_size, scratch_dir=scratch, device="cpu"),
             batch_size=stage2.batch_size)
 
     def synced_module(self):
@@ -96,9 +103,21 @@ class Stage2Trainer(SegmentedTrainer):
         self.adapter.load_state_dict(state["adapter"])
         self.optim.load_state_dict(state["optimizer"])
 
+    def checkpoint_sidecars(self) -> dict:
+        return {REPLAY: self.buffer.dumps} if len(self.buffer) else {}
+
+    def load_sidecars(self, checkpoint, state: dict):
+        replay = read_sidecar(checkpoint, state, REPLAY)
+        if replay is not None:
+            self.buffer.loads(replay)
+        elif int(state["frames"]) > 0 and "sidecars" not in state:
+            log.warning("%s keeps no replay buffer (written before checkpoints kept one): the resumed run starts "
+                        "with an empty buffer, so its curve differs from an uninterrupted run's", checkpoint)
+
     def make_env_factory(self, split: str | None = None):
         sim = self.sim if split is None else dataclasses.replace(self.sim, split=split, num_scenes=0)
-        return functools.partial(make_env, self.stage2.num_envs, sim, self.transforms, device=str(self.device),
+        num_envs = self.stage2.num_envs if split is None else self.stage2.heldout_envs
+        return functools.partial(make_env, num_envs, sim, self.transforms, device=str(self.device),
                                  primers=self.agent.primers)
 
     def samples(self, data: TensorDict) -> TensorDict:

@@ -70,6 +70,22 @@ class SocialNavStack(TransformedEnv):
     """The batched env under its transform stack; ``set_seed`` also reseeds the noise
     transforms (TorchRL's ``TransformedEnv.set_seed`` reaches only the base env)."""
 
+    def run_state(self) -> dict:
+        """What of this env lives on between two steps besides the tensordict a collector
+        carries: the simulator (worlds, humanoids, task counters, episode streams), the
+        transforms' buffers and the noise streams. An interrupted training saves it so
+        that it continues mid-segment exactly where it stopped (``load_run_state``)."""
+        return {"sim": self.base_env.sim, "queue": self.base_env._queue,
+                "transforms": self.transform.state_dict(),
+                "generators": [t.generator.get_state() for t in self.transform if isinstance(t, SeededTransform)]}
+
+    def load_run_state(self, state: dict):
+        self.base_env.sim, self.base_env._queue = state["sim"], state["queue"]
+        self.transform.load_state_dict(state["transforms"])
+        seeded = [t for t in self.transform if isinstance(t, SeededTransform)]
+        for transform, generator_state in zip(seeded, state["generators"], strict=True):
+            transform.generator.set_state(generator_state)
+
     def set_seed(self, seed: int | None = None, static_seed: bool = False):
         if seed is not None:
             for t in self.transform:
