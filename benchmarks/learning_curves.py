@@ -14,9 +14,9 @@ over seeds of each curve's mean in each quarter of the run (episode return, F, c
 explained variance), and for the last quarter's return each seed's value and Welch's
 t-test between the first variant and each other one. With ``--stage1 RUN`` every run is
 stage 2 on that stage-1 run, and the curves are the adapter's (held-out MSE and cosine of
-z_hat at each checkpoint, training MSE); the test is on the last quarter's held-out MSE. A collector that lags the policy
-(``overlapped``) or bfloat16 arithmetic cannot give the same curve bit for bit; what
-matters is whether it learns as much per frame.
+z_hat at each checkpoint, training MSE); the test is on the last quarter's held-out MSE.
+A collector that lags the policy (``overlapped``) or bfloat16 arithmetic cannot give the
+same curve bit for bit; what matters is whether it learns as much per frame.
 """
 
 from __future__ import annotations

@@ -124,7 +124,7 @@ def train(args) -> dict:
             returns = advantages + values
         b_obs, b_actions = obs.reshape(batch_size, -1), actions.reshape(batch_size, -1)
         b_logprobs, b_advantages = logprobs.reshape(-1), advantages.reshape(-1)
-        b_returns, b_values = returns.reshape(-1), values.reshape(-1)
+        b_returns = returns.reshape(-1)
         for _ in range(args.update_epochs):
             order = torch.randperm(batch_size)
             for lo in range(0, batch_size, minibatch_size):
