@@ -12,6 +12,10 @@ exp_name: default
 stage: 1
 total_frames: 20000
 checkpoint_every: 10000
+# held-out evaluation (deterministic, val episodes 0..7) at the first checkpoint after every
+# 204,800 frames: heldout/S, F, ... beside the training curves (about 5 % of the wall time)
+eval_every: 204800
+eval_episodes: 8
 resume: false
 seed: 0
 device: cpu

@@ -169,6 +169,11 @@ class TrainConfig(CheckedConfig):
     # with a new optimiser and frame count; stage 2 takes the stage-1 policy and the adapter from it
     total_frames: int = 20_000  # env steps to train for, rounded up to whole batches
     checkpoint_every: int = 10_000  # env steps between checkpoints, rounded down to whole batches
+    # env steps between held-out evaluations (deterministic, val-split episodes
+    # 0..eval_episodes-1, logged as heldout/S, F, ...), at the first checkpoint at or after
+    # each multiple; 0: none
+    eval_every: int = 0
+    eval_episodes: int = 8
     snapshot_every: int = 0  # env steps between weights-only snapshots that are kept for good
     # (checkpoints/snapshots/, to evaluate a run along its budget); 0: none; a multiple of checkpoint_every
     # true: continue from the run directory's newest checkpoint; "auto": continue when the run
@@ -202,6 +207,8 @@ class TrainConfig(CheckedConfig):
         every = self.batches[1] * batch
         self.require(self.snapshot_every >= 0 and self.snapshot_every % every == 0, "snapshot_every",
                      f"0 (none) or a multiple of checkpoint_every ({every} frames after rounding)")
+        self.require(self.eval_every >= 0, "eval_every", "0 (none) or env steps between held-out evaluations")
+        self.require(self.eval_episodes >= 1, "eval_episodes", "at least 1 val-split episode")
         self.require(self.stage == 1 or bool(self.stage1_checkpoint or self.init_from), "stage1_checkpoint",
                      "stage=2 needs stage1_checkpoint=PATH (a checkpoint file or a stage-1 run directory), "
                      "or init_from=a stage-2 run to fine-tune")

@@ -9,7 +9,7 @@ from tensordict.nn import TensorDictModule
 from sda.agents.policies import HeuristicPolicy
 from sda.config import EvalConfig
 from sda.envs import make_torchrl_env
-from sda.eval.policy_eval import evaluate_policy
+from sda.envs.evaluation import evaluate_policy
 from sda.eval.runner import evaluate, summarize
 from sda.models.loading import load_agent
 from sda.sim.config import make_config

@@ -307,3 +307,16 @@ def test_tensorboard_writes_event_files(tmp_path):
     logger.log({"train/loss": 0.5}, 64)
     logger.close()
     assert list((tmp_path / "tensorboard").rglob("events.out.tfevents.*"))
+
+
+def test_eval_every_logs_held_out_episode_metrics_at_the_checkpoints_that_cross_it(tmp_path):
+    t = trainer(tmp_path, frames=256, eval_every=128, eval_episodes=2)  # checkpoints at 64, 128, 192, 256
+    t.train()
+    for name in ("S", "SPS", "F", "CR", "ES", "first_encounter_step"):
+        steps = [int(float(r.split(",")[0])) for r in
+                 (tmp_path / "csv" / "scalars" / "heldout" / f"{name}.csv").read_text().splitlines()]
+        assert steps == [128, 256], name
+    cost = (tmp_path / "csv" / "scalars" / "time" / "eval_s.csv").read_text().splitlines()
+    assert len(cost) == 2 and all(float(r.split(",")[1]) > 0 for r in cost)
+    s = [float(r.split(",")[1]) for r in (tmp_path / "csv" / "scalars" / "heldout" / "S.csv").read_text().splitlines()]
+    assert all(0.0 <= v <= 1.0 for v in s)

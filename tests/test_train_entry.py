@@ -156,3 +156,33 @@ def test_cluster_and_local_launcher_configs_compose(launcher, target):
                           capture_output=True, text=True, cwd=ROOT, timeout=300)
     assert proc.returncode == 0, proc.stderr
     assert target in proc.stdout
+
+
+def sweep(*overrides, sweep_dir, wait=True):
+    cmd = [sys.executable, str(ROOT / "train.py"), "-m", "+exp=traj5", *TINY, "env.max_steps=32", "seed=0,1",
+           "total_frames=1024", "checkpoint_every=256", "resume=auto", *overrides,
+           f"hydra.sweep.dir={sweep_dir}", "hydra.sweep.subdir=seed${seed}"]
+    if not wait:
+        return subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    return subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=900)
+
+
+@pytest.mark.slow
+def test_a_sweep_stopped_by_sigterm_and_started_again_finishes_every_job_on_the_uninterrupted_curves(tmp_path):
+    from sda.train.segments import EXIT_INTERRUPTED
+    whole = sweep(sweep_dir=tmp_path / "whole")
+    assert whole.returncode == 0, whole.stderr
+    proc = sweep(sweep_dir=tmp_path / "cut", wait=False)
+    first = tmp_path / "cut" / "seed0" / "checkpoints"
+    deadline = time.time() + 300
+    while not list(first.glob("ckpt_*.pt")) and time.time() < deadline:  # job 0 is in its second segment
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGTERM)
+    _, stderr = proc.communicate(timeout=300)
+    assert proc.returncode == EXIT_INTERRUPTED, stderr
+    assert not (tmp_path / "cut" / "seed1" / "checkpoints").exists()  # the sweep stopped with job 0
+    again = sweep(sweep_dir=tmp_path / "cut")
+    assert again.returncode == 0, again.stderr
+    for seed in (0, 1):
+        for name in ("train/loss_objective", "episode/return"):
+            assert curve(tmp_path / "cut" / f"seed{seed}", name) == curve(tmp_path / "whole" / f"seed{seed}", name)

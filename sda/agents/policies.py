@@ -1,5 +1,5 @@
 """Scripted agents as TorchRL policies, so evaluation and videos run every agent, scripted
-or trained, through the same loop (``sda.eval.policy_eval.evaluate_policy``).
+or trained, through the same loop (``sda.envs.evaluation.evaluate_policy``).
 
 A scripted policy is bound to the env it acts in: it reads that env's simulator (through
 ``base_env``), which is privileged (the map, the humanoid's true position); a learned

@@ -29,6 +29,7 @@ import socket
 import time
 from pathlib import Path
 
+import numpy as np
 import torch
 from tensordict import TensorDict
 from torchrl.collectors import Collector, MultiAsyncCollector, MultiSyncCollector
@@ -38,6 +39,7 @@ from tqdm import tqdm
 
 from sda.checkpoint import STRUCTURAL, Checkpoints, check_compatible, read_sidecar
 from sda.config import COLLECTOR_NAMES, PPOConfig, TrainConfig
+from sda.envs.evaluation import evaluate_policy
 from sda.train.distributed import Ranks, any_rank, check_in_sync
 from sda.train.logs import RunLogger
 
@@ -85,6 +87,7 @@ class StopSignals:
             signal.signal(sig, handler)
 
 EPISODE_METRICS = ("S", "SPS", "F", "CR", "ES", "first_encounter_step", "FD")
+HELDOUT_METRICS = ("S", "SPS", "F", "CR", "ES", "first_encounter_step")  # logged as heldout/NAME
 
 
 def sync_collector(make_env, seeds: list[int], policy, frames_per_batch: int, device, collection: PPOConfig):
@@ -227,10 +230,12 @@ class SegmentedTrainer:
 
     # -------------------------------------------------------------- to fill in
     policy = None  # the collector's policy module
+    eval_policy = None  # what a held-out evaluation deploys, deterministically
     structural = STRUCTURAL  # config keys a checkpoint must share with the run resuming it
 
-    def make_env_factory(self):
-        """A picklable callable ``f(seed=...) -> env`` for one collector worker."""
+    def make_env_factory(self, split: str | None = None, num_envs: int | None = None):
+        """A picklable callable ``f(seed=...) -> env`` for one collector worker; with
+        ``split`` and ``num_envs``, for a held-out evaluation on that split."""
         raise NotImplementedError
 
     def train_batch(self, data: TensorDict, bar, collect_seconds: float):
@@ -351,6 +356,7 @@ class SegmentedTrainer:
             cleanup.callback(collector.shutdown)
             batches = iter(collector)
             while self.frames < total_frames:
+                segment_start = self.frames - self.batch_in_segment * self.frames_per_batch * self.ranks.world
                 self.start_segment(collector)
                 done = self.frames // (self.frames_per_batch * self.ranks.world)
                 todo = min(self.segment_batches - self.batch_in_segment, self.total_batches - done)
@@ -366,10 +372,34 @@ class SegmentedTrainer:
                 self.batch_in_segment = 0
                 self.segment += 1
                 self.on_segment_end()
+                if self.evaluation_due(segment_start):
+                    self.log_heldout_evaluation()
                 check_in_sync(self.synced_module(), self.ranks)
                 path = self.save_segment_end() if self.ranks.main else None
                 if any_rank(stop.requested is not None, self.ranks) and self.frames < total_frames:
                     self.stop_here(path, stop.requested)
+
+    def evaluation_due(self, segment_start_frames: int) -> bool:
+        """Whether this segment crossed a multiple of ``eval_every`` (on rank 0 only)."""
+        every = self.cfg.eval_every
+        return bool(every) and self.ranks.main and self.frames // every > segment_start_frames // every
+
+    def log_heldout_evaluation(self):
+        """The policy, deterministic, on val-split episodes 0..eval_episodes-1 through the
+        evaluation's own loop (``evaluate_policy``): the means of S, SPS, F, CR, ES and the
+        first-encounter step as ``heldout/*``, and its cost as ``time/eval_s``."""
+        started = time.perf_counter()
+        episodes = self.cfg.eval_episodes
+        env = self.make_env_factory(split="val", num_envs=episodes)(seed=0)
+        try:
+            rows = evaluate_policy(env, self.eval_policy, range(episodes))
+        finally:
+            env.close()
+        stats = {f"heldout/{k}": float(np.nanmean([r[k] for r in rows])) for k in HELDOUT_METRICS}
+        stats["time/eval_s"] = time.perf_counter() - started
+        self.logger.log(stats, self.frames)
+        log.info("held-out evaluation at %d frames: %s", self.frames,
+                 ", ".join(f"{k.split('/')[1]} {v:.3f}" for k, v in stats.items()))
 
     def save_segment_end(self) -> Path:
         state = self.state_dict()

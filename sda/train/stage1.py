@@ -6,6 +6,7 @@ Segments, checkpoints and resume come from ``segments.SegmentedTrainer``.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import time
 from pathlib import Path
@@ -68,6 +69,7 @@ class Stage1Trainer(SegmentedTrainer):
         # computed, so GAE reads the values of collection instead of re-running the trunk
         # over the batch twice (see next_values): the same weights, the same values.
         self.policy = TensorDictSequential(self.agent.actor, self.agent.value_head)
+        self.eval_policy = self.agent.actor
         # The loss gets the two *heads*: ``update`` runs the trunk (latent, CNN, LSTM) once
         # per minibatch and every loss term (policy, value, proximity) trains it through
         # that one "embed" (tests/test_train.py checks it).
@@ -91,9 +93,11 @@ class Stage1Trainer(SegmentedTrainer):
         load_weights(self.agent.modules, state["model"], self.checkpoints.latest())
         self.optim.load_state_dict(state["optimizer"])
 
-    def make_env_factory(self):
-        return functools.partial(make_env, self.algo.num_envs, self.sim, self.transforms, device=str(self.device),
-                                 primers=[self.agent.make_primer()], reward_scale=self.algo.reward_scale)
+    def make_env_factory(self, split: str | None = None, num_envs: int | None = None):
+        sim = self.sim if split is None else dataclasses.replace(self.sim, split=split, num_scenes=0)
+        return functools.partial(make_env, num_envs or self.algo.num_envs, sim, self.transforms,
+                                 device=str(self.device), primers=[self.agent.make_primer()],
+                                 reward_scale=self.algo.reward_scale)
 
     def train_batch(self, data: TensorDict, bar, collect_seconds: float):
         start = time.perf_counter()

@@ -81,6 +81,7 @@ class Stage2Trainer(SegmentedTrainer):
         expert_rows = round(stage2.expert_share * stage2.num_envs)
         self.agent = build_stage2_agent(self.stage1, self.adapter, stage2.act_with, stage2.hold_every, expert_rows)
         self.policy = self.agent.collection_policy
+        self.eval_policy = self.agent.policy  # deployed with z_hat, as evaluate.py agent=stage2
         self.latent_loss = LOSSES[stage2.loss]
         self.psi = AdapterInput(self.adapter)
         self.optim = torch.optim.Adam(self.adapter.parameters(), lr=stage2.lr)
@@ -114,11 +115,10 @@ class Stage2Trainer(SegmentedTrainer):
             log.warning("%s keeps no replay buffer (written before checkpoints kept one): the resumed run starts "
                         "with an empty buffer, so its curve differs from an uninterrupted run's", checkpoint)
 
-    def make_env_factory(self, split: str | None = None):
+    def make_env_factory(self, split: str | None = None, num_envs: int | None = None):
         sim = self.sim if split is None else dataclasses.replace(self.sim, split=split, num_scenes=0)
-        num_envs = self.stage2.num_envs if split is None else self.stage2.heldout_envs
-        return functools.partial(make_env, num_envs, sim, self.transforms, device=str(self.device),
-                                 primers=self.agent.primers)
+        return functools.partial(make_env, num_envs or self.stage2.num_envs, sim, self.transforms,
+                                 device=str(self.device), primers=self.agent.primers)
 
     def samples(self, data: TensorDict) -> TensorDict:
         """One (feature history, action history, true z) sample per collected step."""
@@ -152,7 +152,7 @@ class Stage2Trainer(SegmentedTrainer):
     @torch.no_grad()
     def heldout_scores(self) -> dict:
         """MSE and cosine of z_hat against z on val-split episodes, deploying psi."""
-        env = self.make_env_factory(split="val")(seed=999_983)
+        env = self.make_env_factory(split="val", num_envs=self.stage2.heldout_envs)(seed=999_983)
         try:
             data = env.rollout(self.stage2.heldout_steps, self.agent.policy, break_when_any_done=False)
         finally:

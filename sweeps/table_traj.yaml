@@ -1,0 +1,29 @@
+# @package _global_
+# The paper's trajectory-length (N = 1, 5, 50) and trajectory-encoder (Transformer) tables,
+# stage 1, on the study's task by themselves: env=search, the trajectory in the robot's
+# frame, the study's batch shape and CNN, seed 0, 1.024M frames. The N = 20 MLP row they
+# are compared with is the study's traj20_robot_seed0 at the same budget (its evaluation
+# under results/study/budget/).
+#   train:    python train.py -m +sweep=table_traj resume=auto
+#   evaluate: python -m sda.eval.tables_paper evaluate    (then: python -m sda.eval.tables_paper write)
+# Budget: 1.024M frames per run, ~20 min at ~900 frames/s (one thread on an AMD EPYC).
+total_frames: 1024000
+checkpoint_every: 102400
+algo:
+  num_envs: 32
+  rollout_steps: 64
+model:
+  cnn_channels: 8
+  cnn_precision: float32
+logger:
+  backends: [csv]
+  progress: false
+hydra:
+  sweep:
+    dir: results/tables/runs
+    subdir: ${exp_name}_seed${seed}
+  sweeper:
+    params:
+      env: search
+      +exp: traj1_robot,traj5_robot,traj50_robot,traj20_robot_transformer
+      seed: 0
