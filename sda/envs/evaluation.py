@@ -1,11 +1,11 @@
 """Evaluate TorchRL policies on fixed episodes of a batched env.
 
 ``evaluate_policy`` is the one evaluation loop: every agent, scripted or trained, is a
-TorchRL policy played through it, in ``evaluate.py`` and in the held-out evaluations that
-training runs every ``eval_every`` frames (it lives below both, so neither imports the other). Episodes are pure functions of their id, so which
-sub-env plays which episode does not change any result: a sub-env that finishes takes
-the next id from the env's queue; once the queue is dry it plays ``IDLE_EPISODE``,
-whose results are dropped.
+TorchRL policy played through it, in ``evaluate.py`` and in the held-out evaluations
+that training runs every ``eval_every`` frames (it lives below both, so neither imports
+the other). Episodes are pure functions of their id, so which sub-env plays which
+episode does not change any result: a sub-env that finishes takes the next id from the
+env's queue; once the queue is dry it plays ``IDLE_EPISODE``, whose results are dropped.
 """
 
 from __future__ import annotations

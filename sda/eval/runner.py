@@ -21,8 +21,8 @@ from tqdm import tqdm
 
 from sda.checkpoint import write_files_atomically
 from sda.config import EvalConfig
-from sda.eval.agents import AGENTS, TRAINED_AGENTS
 from sda.envs.evaluation import evaluate_policy
+from sda.eval.agents import AGENTS, TRAINED_AGENTS
 from sda.eval.video import record_policy_episode, write_video
 from sda.sim.metrics import METRIC_NAMES
 
