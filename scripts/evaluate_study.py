@@ -38,7 +38,7 @@ from sda.eval.paired import paired_rows, paired_table, read_episodes  # noqa: E4
 from sda.eval.report import seed_means  # noqa: E402
 from sda.eval.runner import read_evaluation, read_summary, summary_of, write_evaluation  # noqa: E402
 from sda.eval.tables import welch  # noqa: E402
-from sda.zoo import trained_sensors  # noqa: E402
+from sda.models.loading import trained_sensors  # noqa: E402
 
 # table row -> (its eval directory, the runs' exp (run directory prefix), evaluated agent)
 ROWS = {

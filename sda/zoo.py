@@ -24,11 +24,11 @@ from pathlib import Path
 
 from hydra import compose, initialize_config_dir
 
-from sda.checkpoint import load_checkpoint, resolve_checkpoint
+from sda.checkpoint import resolve_checkpoint
 from sda.config import apply_threads, eval_config, register_configs
 from sda.eval.report import seed_means
 from sda.eval.runner import evaluate as evaluate_config
-from sda.models.loading import SENSOR_SETTINGS, LoadedAgent, load_agent
+from sda.models.loading import LoadedAgent, load_agent, trained_sensors
 from sda.resources import config_dirs
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -142,16 +142,6 @@ def checkpoint(name: str, seed: int = 0) -> Path:
 def load(name: str, seed: int = 0) -> LoadedAgent:
     """A zoo policy's seed as an agent: ``agent.policy`` acts in ``agent.make_env(sim, n)``."""
     return load_agent(checkpoint(name, seed), entry(name).agent)
-
-
-def trained_sensors(path) -> list[str]:
-    """Overrides giving an env the sensors the checkpoint was trained with (a policy can
-    only be evaluated with its own sensors: the hGPS Baseline has three cameras)."""
-    env = load_checkpoint(resolve_checkpoint(path))["config"]["env"]
-
-    def value(v):
-        return f"[{','.join(map(str, v))}]" if isinstance(v, list) else str(v)
-    return [f"env.{key}={value(env[key])}" for key in SENSOR_SETTINGS["env"]]
 
 
 def evaluate(name: str, seed: int = 0, episodes: int = 10, threads: int = 1, overrides=()) -> tuple[list[dict], dict]:

@@ -215,7 +215,7 @@ def test_a_row_is_evaluated_with_the_sensors_its_runs_were_trained_with(tmp_path
     cfg = config(model=dataclasses.replace(MODEL, privileged="hgps"), transforms=TransformsConfig(traj_length=0),
                  env=dataclasses.replace(SIM, cameras=cameras))
     Stage1Trainer(cfg, run, RunLogger(run, "h", ["csv"], progress=False)).train()
-    from sda.zoo import trained_sensors
+    from sda.models.loading import trained_sensors
     overrides = trained_sensors(str(run))
     assert overrides[0] == "env.cameras=[arm,stereo_left,stereo_right]"
     assert overrides[1:] == [f"env.{key}={getattr(SIM, key)}" for key in ("depth_width", "depth_height", "hfov_deg",

@@ -51,3 +51,40 @@ def test_metrics_table_skips_nan():
             {k: 0.0 for k in ("S", "SPS", "F", "CR", "BYR", "TD", "ES")} | {"FD": 2.0}]
     line = metrics_table({"x": rows}).splitlines()[2]
     assert line.startswith("| x | 0.50 ± 0.50 |") and "| 2.00 ± 0.00 |" in line
+
+
+def hand_made_evaluation(folder, s_values, es_values):
+    """An evaluation whose episodes have the given S and ES (every other metric 0.5)."""
+    from sda.eval.paired import PAIRED_METRICS
+    from sda.eval.runner import write_evaluation
+    folder.mkdir(parents=True)
+    rows = [{"run": "r", "episode_id": float(i)} | dict.fromkeys(PAIRED_METRICS, 0.5) | {"S": s, "ES": es}
+            for i, (s, es) in enumerate(zip(s_values, es_values))]
+    write_evaluation(folder, rows, {"mean": {}})
+
+
+def test_paper_tables_put_ours_beside_the_paper_and_test_each_row_against_the_reference(tmp_path):
+    from sda.eval import paper_tables
+    table = paper_tables.TABLES["traj_length"]
+    by_label = {r.label: r for r in table.rows}
+    hand_made_evaluation(tmp_path / by_label["20 (MLP)"].evaluation, [1, 1, 1, 1, 0, 1], [1, 0, 1, 0, 1, 0])
+    hand_made_evaluation(tmp_path / by_label["1"].evaluation, [0, 0, 0, 0, 0, 0], [1, 0, 1, 0, 1, 0])
+    text = paper_tables.render(table, tmp_path)
+    assert "| 1 | 0.00 (0.55) | 0.50 (0.14) |" in text  # ours (the paper's)
+    assert "| 20 (MLP) | 0.83 (0.92) |" in text
+    assert "| 5 | – (0.62) |" in text and "| 5 | not run yet |" in text
+    # S: 0 - 5/6 in every episode but one: paired p tiny, the paper's direction (0.55 < 0.92);
+    # ES: the same episodes: no difference, p = 1
+    line = next(r for r in text.splitlines() if r.startswith("| 1 | -0.83"))
+    assert "(paper -0.37)" in line and "the paper's direction" in line.split("|")[2]
+    assert "+0.00 (paper -0.47), p 1: not significant" in line
+    written = paper_tables.write(tmp_path)
+    assert [p.name for p in written] == [f"{name}.md" for name in paper_tables.TABLES]
+    assert written[0].read_text() == text
+
+
+def test_the_committed_paper_tables_are_what_the_command_writes(tmp_path):
+    from sda.eval import paper_tables
+    base = paper_tables.root()
+    for path in paper_tables.write(base, tmp_path):
+        assert path.read_text() == (base / "results" / "tables" / path.name).read_text(), path.name

@@ -152,3 +152,13 @@ def load_agent(checkpoint, kind: str, sim: SimConfig | None = None, hold_every: 
     policy, primers, adapter = AGENT_KINDS[kind](agent, model, state, hold_every)
     transforms = dataclasses.replace(transforms, **(transform_overrides or {}))
     return LoadedAgent(kind, policy, primers, transforms, file, saved, agent, adapter)
+
+
+def trained_sensors(path) -> list[str]:
+    """Overrides giving an env the sensors the checkpoint was trained with (a policy can
+    only be evaluated with its own sensors: the hGPS Baseline has three cameras)."""
+    env = load_checkpoint(resolve_checkpoint(path))["config"]["env"]
+
+    def value(v):
+        return f"[{','.join(map(str, v))}]" if isinstance(v, list) else str(v)
+    return [f"env.{key}={value(env[key])}" for key in SENSOR_SETTINGS["env"]]
