@@ -16,6 +16,7 @@ checkpoint_every: 10000
 # 204,800 frames: heldout/S, F, ... beside the training curves (about 5 % of the wall time)
 eval_every: 204800
 eval_episodes: 8
+eval_video_steps: 250  # and a 10-s video of val episode 0's first 250 steps (RUN/videos/, wandb, TensorBoard)
 resume: false
 seed: 0
 device: cpu

@@ -174,6 +174,7 @@ class TrainConfig(CheckedConfig):
     # each multiple; 0: none
     eval_every: int = 0
     eval_episodes: int = 8
+    eval_video_steps: int = 0  # with each held-out evaluation, a video of val episode 0's first steps; 0: none
     snapshot_every: int = 0  # env steps between weights-only snapshots that are kept for good
     # (checkpoints/snapshots/, to evaluate a run along its budget); 0: none; a multiple of checkpoint_every
     # true: continue from the run directory's newest checkpoint; "auto": continue when the run
@@ -209,6 +210,7 @@ class TrainConfig(CheckedConfig):
                      f"0 (none) or a multiple of checkpoint_every ({every} frames after rounding)")
         self.require(self.eval_every >= 0, "eval_every", "0 (none) or env steps between held-out evaluations")
         self.require(self.eval_episodes >= 1, "eval_episodes", "at least 1 val-split episode")
+        self.require(self.eval_video_steps >= 0, "eval_video_steps", "0 (no video) or the steps to record")
         self.require(self.stage == 1 or bool(self.stage1_checkpoint or self.init_from), "stage1_checkpoint",
                      "stage=2 needs stage1_checkpoint=PATH (a checkpoint file or a stage-1 run directory), "
                      "or init_from=a stage-2 run to fine-tune")

@@ -310,7 +310,7 @@ def test_tensorboard_writes_event_files(tmp_path):
 
 
 def test_eval_every_logs_held_out_episode_metrics_at_the_checkpoints_that_cross_it(tmp_path):
-    t = trainer(tmp_path, frames=256, eval_every=128, eval_episodes=2)  # checkpoints at 64, 128, 192, 256
+    t = trainer(tmp_path, frames=256, eval_every=128, eval_episodes=2, eval_video_steps=12)  # checkpoints every 64
     t.train()
     for name in ("S", "SPS", "F", "CR", "ES", "first_encounter_step"):
         steps = [int(float(r.split(",")[0])) for r in
@@ -320,3 +320,7 @@ def test_eval_every_logs_held_out_episode_metrics_at_the_checkpoints_that_cross_
     assert len(cost) == 2 and all(float(r.split(",")[1]) > 0 for r in cost)
     s = [float(r.split(",")[1]) for r in (tmp_path / "csv" / "scalars" / "heldout" / "S.csv").read_text().splitlines()]
     assert all(0.0 <= v <= 1.0 for v in s)
+    videos = sorted(p.name for p in (tmp_path / "videos").iterdir())
+    assert videos == ["heldout_episode0_000000000128.gif", "heldout_episode0_000000000256.gif"]
+    import imageio.v2 as imageio
+    assert len(imageio.mimread(tmp_path / "videos" / videos[0])) == 4  # steps 0, 5, 10 and the 12th

@@ -22,8 +22,9 @@ from tqdm import tqdm
 from sda.checkpoint import write_files_atomically
 from sda.config import EvalConfig
 from sda.envs.evaluation import evaluate_policy
+from sda.envs.recording import record_policy_episode
 from sda.eval.agents import AGENTS, TRAINED_AGENTS
-from sda.eval.video import record_policy_episode, write_video
+from sda.eval.video import write_video
 from sda.sim.metrics import METRIC_NAMES
 
 log = logging.getLogger(__name__)

@@ -1,7 +1,7 @@
-"""Top-down videos of episodes (no GL): scene, robot and its field of view, humanoids and
-the target's trajectory, the detector's state and the step's behaviour label.
+"""Top-down videos and pictures of episodes (no GL): scene, robot and its field of view,
+humanoids and the target's trajectory, the detector's state and the step's behaviour label.
 
-    scene, frames = record_policy_episode(env, policy, episode_id=3)   # any TorchRL policy
+    scene, frames = record_policy_episode(env, policy, episode_id=3)   # sda.envs.recording
     write_video(scene, frames, "episode3.gif", hfov_deg=sim.cfg.hfov_deg)
 """
 
@@ -11,39 +11,10 @@ from pathlib import Path
 
 import imageio.v2 as imageio
 import numpy as np
-import torch
 from matplotlib.figure import Figure
-from torchrl.envs.utils import ExplorationType, set_exploration_type, step_mdp
 
-from sda.envs.render import Frame, FramePainter, draw_frame, sim_frame
-from sda.envs.torchrl_env import base_env
-
-
-def _frame(sim, td, step: int) -> Frame:
-    """Sub-env 0's frame, sensing from ``td``."""
-    return sim_frame(sim, step, td["hit_id"][0], td["behaviour"][0], td["depth"][0, 0].numpy().copy())
-
-
-@torch.no_grad()
-def record_policy_episode(env, policy, episode_id: int, every: int = 5):
-    """Run episode ``episode_id`` in sub-env 0 of a (transformed) TorchRL env with a TorchRL
-    policy, scripted or trained, acting deterministically. Returns the episode's scene and
-    its frames (every ``every``-th step and the last)."""
-    base = base_env(env)
-    base.queue_episodes([episode_id])
-    with set_exploration_type(ExplorationType.DETERMINISTIC):
-        td = env.reset()
-        scene = base.sim.worlds[0].scene
-        frames, step = [], 0
-        while True:
-            if step % every == 0:
-                frames.append(_frame(base.sim, td, step))
-            out = env.step(policy(td))
-            step += 1
-            if out["next", "done"][0].item():
-                frames.append(_frame(base.sim, out["next"], step))
-                return scene, frames
-            td = env.maybe_reset(step_mdp(out))
+from sda.envs.recording import paint_frames
+from sda.envs.render import Frame, draw_frame
 
 
 def write_strip(scene, frames: list[Frame], path, steps: list[int], hfov_deg: float = 90.0,
@@ -71,10 +42,6 @@ def write_video(scene, frames: list[Frame], path, hfov_deg: float = 90.0, max_de
     view, and beside it the egocentric depth when the frames carry it (grey: near is dark;
     scaled to the episode's largest reading, metres or the normalised [0, 1])."""
     path = Path(path)
-    with_depth = all(f.depth is not None for f in frames)
-    top = max((float(f.depth.max()) for f in frames), default=1.0) if with_depth else 1.0
-    painter = FramePainter(scene, with_depth, hfov_deg, max_depth, depth_top=top)
-    trail = np.array([f.humans[0] for f in frames])
-    images = [painter.paint(frame, trail[: i + 1]) for i, frame in enumerate(frames)]
+    images = paint_frames(scene, frames, hfov_deg, max_depth)
     imageio.mimsave(path, images, duration=1000 / fps, loop=0)
     return path

@@ -11,14 +11,18 @@ stage, the seed).
 from __future__ import annotations
 
 import json
+import logging
 import os
 import platform
 import uuid
 from pathlib import Path
 
+import imageio.v2 as imageio
+import numpy as np
 import torch
 from torchrl.record.loggers import CSVLogger
 
+log = logging.getLogger(__name__)
 WANDB_ID_FILE = "wandb_run_id.txt"
 
 
@@ -56,6 +60,19 @@ class RunLogger:
         for logger in self.loggers:
             for name, value in scalars.items():
                 logger.log_scalar(name, float(value), step=step)
+
+    def log_video(self, name: str, images: list, step: int, fps: int = 10):
+        """A short video (RGB uint8 frames): a GIF under ``RUN/videos/`` for the CSV
+        backend, the video itself for wandb and TensorBoard."""
+        videos = self.out_dir / "videos"
+        videos.mkdir(exist_ok=True)
+        imageio.mimsave(videos / f"{name.replace('/', '_')}_{step:012d}.gif", images, duration=1000 / fps, loop=0)
+        clip = torch.from_numpy(np.stack(images)).permute(0, 3, 1, 2).unsqueeze(0)  # (1, T, C, H, W)
+        for logger in self.loggers[1:]:
+            try:
+                logger.log_video(name, clip, step=step, fps=fps)
+            except ImportError as err:  # TensorBoard encodes with moviepy, an optional package
+                log.warning("%s cannot log videos here (%s); the GIF is in %s", type(logger).__name__, err, videos)
 
     def truncate(self, max_step: int):
         for path in self.scalars_dir.rglob("*.csv") if self.scalars_dir.is_dir() else []:

@@ -40,6 +40,7 @@ from tqdm import tqdm
 from sda.checkpoint import STRUCTURAL, Checkpoints, check_compatible, read_sidecar
 from sda.config import COLLECTOR_NAMES, PPOConfig, TrainConfig
 from sda.envs.evaluation import evaluate_policy
+from sda.envs.recording import paint_frames, record_policy_episode
 from sda.train.distributed import Ranks, any_rank, check_in_sync
 from sda.train.logs import RunLogger
 
@@ -396,10 +397,24 @@ class SegmentedTrainer:
         finally:
             env.close()
         stats = {f"heldout/{k}": float(np.nanmean([r[k] for r in rows])) for k in HELDOUT_METRICS}
+        if self.cfg.eval_video_steps:
+            self.log_heldout_video()
         stats["time/eval_s"] = time.perf_counter() - started
         self.logger.log(stats, self.frames)
         log.info("held-out evaluation at %d frames: %s", self.frames,
                  ", ".join(f"{k.split('/')[1]} {v:.3f}" for k, v in stats.items()))
+
+    def log_heldout_video(self):
+        """The first ``eval_video_steps`` steps of val episode 0, every 5th step drawn top-down."""
+        env = self.make_env_factory(split="val", num_envs=1)(seed=0)
+        try:
+            scene, frames = record_policy_episode(env, self.eval_policy, 0, every=5,
+                                                  max_steps=self.cfg.eval_video_steps)
+        finally:
+            env.close()
+        sim = self.cfg.env
+        self.logger.log_video("heldout/episode0", paint_frames(scene, frames, sim.hfov_deg, sim.max_depth),
+                              self.frames)
 
     def save_segment_end(self) -> Path:
         state = self.state_dict()
