@@ -13,8 +13,9 @@ stage: 1
 total_frames: 20000
 checkpoint_every: 10000
 # held-out evaluation (deterministic, val episodes 0..7) at the first checkpoint after every
-# 204,800 frames: heldout/S, F, ... beside the training curves (about 5 % of the wall time)
-eval_every: 204800
+# 409,600 frames: heldout/S, F, ... beside the training curves (about 8 % of the wall time
+# of a default stage-1 run on 2 cores: docs/benchmarks.md)
+eval_every: 409600
 eval_episodes: 8
 eval_video_steps: 250  # and a 10-s video of val episode 0's first 250 steps (RUN/videos/, wandb, TensorBoard)
 resume: false
