@@ -6,10 +6,11 @@ against the table's reference row over the same test episodes.
     python -m sda.eval.paper_tables evaluate    # evaluate every finished run not yet evaluated
     python -m sda.eval.paper_tables write       # regenerate every table from the evaluations
 
-Every row is seed 0 of a stage-1 run on ``env=search`` with the trajectory in the robot's
-frame, evaluated on the study's 100 test episodes with deterministic actions, at the
-table's budget. A reference row that is one of the study's runs is its committed budget
-evaluation (``results/study/budget/``), so no run is trained twice. ``write`` reads only
+Every row is seed 0 of a run on ``env=search`` (stage-1 rows with the trajectory in the
+robot's frame), evaluated on the study's 100 test episodes with deterministic actions, at
+the table's budget. A row that is one of the study's runs reuses its committed evaluation
+(``results/study/``), so no run is trained or evaluated twice; the evaluation-only tables
+(latent rate, humanoid speed, humanoids) evaluate the study's runs with other settings. ``write`` reads only
 committed evaluations, so it regenerates the committed tables byte for byte; a row whose
 evaluation does not exist yet is listed as not run.
 """
@@ -22,7 +23,7 @@ import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from sda.checkpoint import finalize, newest_frames
+from sda.checkpoint import finalize, load_checkpoint, newest_frames, resolve_checkpoint
 from sda.eval.paired import paired_rows, read_episodes
 from sda.models.loading import trained_sensors
 
@@ -35,8 +36,11 @@ ALPHA = 0.05
 class Row:
     label: str
     evaluation: str  # its evaluation directory, relative to the checkout
-    paper: dict  # the paper's stage-1 numbers (metric -> value)
+    paper: dict  # the paper's numbers (metric -> value)
     run: str = ""  # the run directory to evaluate; "" for an evaluation the study made
+    agent: str = "stage1"  # evaluate.py's agent
+    overrides: tuple[str, ...] = ()  # evaluate.py overrides: what this row changes at evaluation
+    eval_run: str | None = None  # the run to read from an evaluation of several (the study's)
 
 
 @dataclass(frozen=True)
@@ -54,23 +58,71 @@ def trained_row(label: str, exp: str, budget: int, paper: dict) -> Row:
     return Row(label, f"results/tables/eval/{name}_{budget}", paper, run=f"results/tables/runs/{name}")
 
 
+def study_row(label: str, folder: str, run: str, paper: dict) -> Row:
+    """A row the study already evaluated: seed 0's episodes of its committed evaluation."""
+    return Row(label, f"results/study/{folder}", paper, eval_run=f"results/study/{run}")
+
+
+def evaluated_row(label: str, run: str, agent: str, overrides: tuple[str, ...], paper: dict) -> Row:
+    """A study run evaluated with other settings (evaluation only)."""
+    name = run + "".join(f"_{o.split('=')[0].split('.')[-1]}{o.split('=')[1]}" for o in overrides)
+    return Row(label, f"results/tables/eval/{name}", paper, run=f"results/study/{run}", agent=agent,
+               overrides=overrides)
+
+
+def paper(s, sps, f, cr, es) -> dict:
+    return dict(zip(METRICS, (s, sps, f, cr, es)))
+
+
 BUDGET = 1_024_000
-TRAJ20 = Row("20 (MLP)", "results/study/budget/traj20_robot_seed0_1024000_stage1",
-             {"S": 0.92, "SPS": 0.46, "F": 0.44, "CR": 0.61, "ES": 0.50})
+TRAJ20 = Row("20 (MLP)", "results/study/budget/traj20_robot_seed0_1024000_stage1", paper(0.92, 0.46, 0.44, 0.61, 0.50))
+SDA_S2 = "traj20_robot_stage2_seed0"
+SDA_S2_PAPER = paper(0.91, 0.45, 0.39, 0.57, 0.43)  # the paper's SDA S2, one humanoid at constant speed
 TABLES = {
     "traj_length": Table(
         "Trajectory length N (stage 1)", BUDGET, TRAJ20.label,
-        (trained_row("1", "traj1_robot", BUDGET, {"S": 0.55, "SPS": 0.14, "F": 0.03, "CR": 0.75, "ES": 0.03}),
-         trained_row("5", "traj5_robot", BUDGET, {"S": 0.62, "SPS": 0.25, "F": 0.05, "CR": 0.64, "ES": 0.06}),
+        (trained_row("1", "traj1_robot", BUDGET, paper(0.55, 0.14, 0.03, 0.75, 0.03)),
+         trained_row("5", "traj5_robot", BUDGET, paper(0.62, 0.25, 0.05, 0.64, 0.06)),
          TRAJ20,
-         trained_row("50", "traj50_robot", BUDGET, {"S": 0.70, "SPS": 0.29, "F": 0.08, "CR": 0.78, "ES": 0.08})),
+         trained_row("50", "traj50_robot", BUDGET, paper(0.70, 0.29, 0.08, 0.78, 0.08))),
         "the paper's appendix table 'Ablation on the length of trajectories' (250M frames, Habitat 3.0)"),
     "traj_encoder": Table(
         "Trajectory encoder (stage 1, N = 20)", BUDGET, TRAJ20.label,
         (TRAJ20,
-         trained_row("Transformer", "traj20_robot_transformer", BUDGET,
-                     {"S": 0.85, "SPS": 0.15, "F": 0.27, "CR": 0.76, "ES": 0.12})),
+         trained_row("Transformer", "traj20_robot_transformer", BUDGET, paper(0.85, 0.15, 0.27, 0.76, 0.12))),
         "the paper's appendix table 'Ablation on the type of encoder' (250M frames, Habitat 3.0)"),
+    "latent_rate": Table(
+        "Latent update rate (SDA stage 2, evaluation only)", 5_120_000, "every step",
+        (study_row("every step", "eval_sda_stage2", SDA_S2, SDA_S2_PAPER),
+         evaluated_row("every 2 steps", SDA_S2, "stage2", ("hold_every=2",), paper(0.87, 0.39, 0.44, 0.63, 0.48)),
+         evaluated_row("every 100 steps", SDA_S2, "stage2", ("hold_every=100",),
+                       paper(0.85, 0.38, 0.43, 0.64, 0.46))),
+        "the paper's table 'SDA performance considering missing readers' (Habitat 3.0)",
+        ("", "The SDA stage-2 run is `traj20_robot_stage2_seed0` (1.024M frames of stage 2 on the 5.12M-frame "
+         "stage-1 run); z_hat is refreshed every k steps (`hold_every`).")),
+    "human_speed": Table(
+        "Humanoid speed (SDA stage 2, evaluation only)", 5_120_000, "constant",
+        (study_row("constant", "eval_sda_stage2", SDA_S2, SDA_S2_PAPER),
+         evaluated_row("half", SDA_S2, "stage2", ("env.speed_mode=half",), paper(0.87, 0.57, 0.28, 0.13, 0.70)),
+         evaluated_row("random", SDA_S2, "stage2", ("env.speed_mode=random",),
+                       paper(0.90, 0.45, 0.25, 0.48, 0.40))),
+        "the paper's appendix table on humanoid speed (Habitat 3.0)",
+        ("", "Trained at constant speed, evaluated at each speed (`env.speed_mode`).")),
+    "humans": Table(
+        "1, 2 and 3 humanoids (evaluation only)", 5_120_000, "SDA S2, 1 humanoid",
+        (study_row("SDA S2, 1 humanoid", "eval_sda_stage2", SDA_S2, SDA_S2_PAPER),
+         study_row("Baseline, 1 humanoid", "eval_baseline", "baseline_seed0", paper(0.76, 0.34, 0.29, 0.48, 0.40)),
+         evaluated_row("SDA S2, 2 humanoids", SDA_S2, "stage2", ("env.n_humans=2",),
+                       paper(0.80, 0.41, 0.18, 0.68, 0.20)),
+         evaluated_row("Baseline, 2 humanoids", "baseline_seed0", "stage1", ("env.n_humans=2",),
+                       paper(0.76, 0.36, 0.09, 0.80, 0.11)),
+         evaluated_row("SDA S2, 3 humanoids", SDA_S2, "stage2", ("env.n_humans=3",),
+                       paper(0.70, 0.38, 0.12, 0.78, 0.15)),
+         evaluated_row("Baseline, 3 humanoids", "baseline_seed0", "stage1", ("env.n_humans=3",),
+                       paper(0.67, 0.36, 0.07, 0.83, 0.09))),
+        "the paper's appendix table on multiple humans (Habitat 3.0)",
+        ("", "The target is humanoid 0; the others walk their own paths (`env.n_humans`). Each row is tested "
+         "against SDA S2 with one humanoid; the Baseline rows against each other are in the episodes files.")),
 }
 
 
@@ -82,22 +134,29 @@ def evaluated(row: Row, base: Path) -> bool:
     return (base / row.evaluation / "episodes.csv").is_file()
 
 
+def episodes_of(row: Row, base: Path) -> dict[int, dict]:
+    return read_episodes(base / row.evaluation, row.eval_run)
+
+
 def row_status(row: Row, table: Table, base: Path) -> str:
     if evaluated(row, base):
         return "evaluated"
     if not row.run:
         return "missing (an evaluation of the study's)"
-    frames = newest_frames(base / row.run)
+    frames = table.budget if row.overrides else newest_frames(base / row.run)  # evaluation only: the study's
     return f"training, {frames:,} of {table.budget:,} frames" if frames < table.budget else "trained, not evaluated"
 
 
 def evaluate_row(row: Row, base: Path, python: str = sys.executable):
-    """Finalize a finished run (weights only) and evaluate it on the study's test episodes."""
+    """Finalize a finished run (weights only; the study's are already) and evaluate it on
+    the study's test episodes with the row's settings."""
     run = base / row.run
-    finalize(run)
-    subprocess.run([python, "-m", "sda.eval", "agent=stage1", f"checkpoints=[{run}]", "+env=search",
+    if not load_checkpoint(resolve_checkpoint(run)).get("finalized"):
+        finalize(run)
+    subprocess.run([python, "-m", "sda.eval", f"agent={row.agent}", f"checkpoints=[{run}]", "+env=search",
                     "env.split=test", f"episodes={EPISODES}", "num_envs=10", "progress=false",
-                    f"hydra.run.dir={base / row.evaluation}", *trained_sensors(run)], cwd=base, check=True)
+                    f"hydra.run.dir={base / row.evaluation}", *trained_sensors(run), *row.overrides],
+                   cwd=base, check=True)
 
 
 def cell(ours: float, paper: float) -> str:
@@ -114,18 +173,18 @@ def verdict(paper_diff: float, ours_diff: float, p: float) -> str:
 def render(table: Table, base: Path) -> str:
     reference = next(r for r in table.rows if r.label == table.reference)
     lines = [f"### {table.title}", "",
-             f"Seed 0 of each row, {table.budget:,} frames, `env=search`, trajectory in the robot's frame; "
-             f"{EPISODES} test episodes, deterministic actions. Each cell: ours (the paper's, from "
+             f"Seed 0 of each row, {table.budget:,} frames of stage 1, `env=search`, SDA's trajectory in the robot's "
+             f"frame; {EPISODES} test episodes, deterministic actions. Each cell: ours (the paper's, from "
              f"{table.paper_source}). Regenerate: `python -m sda.eval.paper_tables write`.", "",
              "| row | " + " | ".join(METRICS) + " |", "|---|" + "---|" * len(METRICS)]
-    ref_episodes = read_episodes(base / reference.evaluation) if evaluated(reference, base) else None
+    ref_episodes = episodes_of(reference, base) if evaluated(reference, base) else None
     tests = []
     for row in table.rows:
         if not evaluated(row, base):
             lines.append(f"| {row.label} | " + " | ".join(f"– ({row.paper[m]:.2f})" for m in METRICS) + " |")
             tests.append(f"| {row.label} | not run yet |" + " |" * (len(METRICS) - 1))
             continue
-        episodes = read_episodes(base / row.evaluation)
+        episodes = episodes_of(row, base)
         means = {m: sum(e[m] for e in episodes.values()) / len(episodes) for m in METRICS}
         lines.append(f"| {row.label} | " + " | ".join(cell(means[m], row.paper[m]) for m in METRICS) + " |")
         if row is reference or ref_episodes is None:
