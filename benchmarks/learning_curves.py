@@ -45,6 +45,9 @@ VARIANTS = {
     # study trained with) and after (64 x 32, 4/8 channels: 1.6x the frames/s on an AVX2 CPU)
     "envs32x64_cnn8": ["algo.num_envs=32", "algo.rollout_steps=64", "model.cnn_channels=8"],
     "envs64x32_cnn4": ["algo.num_envs=64", "algo.rollout_steps=32", "model.cnn_channels=4"],
+    # the project's PPO settings against Habitat 3.0's social-nav PPO (conf/algo/habitat.yaml)
+    "ppo": ["algo=ppo"],
+    "habitat": ["algo=habitat"],
     # stage 2 (with --stage1): the adapter's collection batch, before (32 sub-envs, each
     # sample replayed 4 times by 8 updates of 512) and after (64 sub-envs, replayed twice)
     "adapter_envs32": ["stage2.num_envs=32", "stage2.updates_per_batch=8"],

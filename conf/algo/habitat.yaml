@@ -1,0 +1,18 @@
+# Habitat 3.0's social-navigation PPO (habitat-baselines' social-nav config, which the paper
+# follows): 24 environments x 128 steps per rollout, 1 epoch of 2 minibatches, lr 2.5e-4,
+# entropy 1e-4, gradient clip 0.2, GAE 0.99 / 0.95. Rewards keep the project's 0.1 scale
+# for the critic. Choose it with algo=habitat.
+num_envs: 24
+workers: 1
+rollout_steps: 128
+epochs: 1
+minibatches: 2
+lr: 2.5e-4
+anneal_lr: false
+gamma: 0.99
+lmbda: 0.95
+clip_epsilon: 0.2
+entropy_coef: 1.0e-4
+critic_coef: 0.5
+max_grad_norm: 0.2
+reward_scale: 0.1
