@@ -33,7 +33,7 @@ from sda.resources import config_dirs
 
 ROOT = Path(__file__).resolve().parents[1]
 STUDY = ROOT / "results" / "study"
-# How the study evaluated every row (scripts/evaluate_study.py): the calibrated task's test
+# How the study evaluated every row (sda.eval.study): the calibrated task's test
 # split, 10 sub-envs at a time, one thread (the committed CSVs are bit-exact at that batch
 # shape and thread count).
 EVALUATION = ["+env=search", "env.split=test", "num_envs=10", "progress=false"]

@@ -3,10 +3,10 @@
 # stage 1 of the Baseline and Baseline + Proximity without privileged input and of SDA
 # (trajectory, N = 20, in the robot's frame: traj20_robot, a deviation in the README), three
 # training seeds each, 5.12M frames, into results/study/.
-#   train:    python train.py -m +sweep=study          (all at once, no resume)
-#             python scripts/run_study.py              (2 resumable lanes; what the study used)
+#   train:    python train.py -m +sweep=study hydra/launcher=local resume=auto
+#             (2 jobs at once, one thread each, seed by seed; stop and start again at will)
 #   stage 2:  python train.py -m +sweep=study_stage2
-#   evaluate: python scripts/evaluate_study.py          (100 test episodes per row, then the table)
+#   evaluate: python -m sda.eval.study          (100 test episodes per row, then the table)
 # Budget (measured here): 850-1,000 frames/s per lane with two lanes of one thread on 2 cores, so
 # ~1.5 h per run per lane: the 9 runs ~7 h of the machine; the paper trains 250M frames per run on 4 GPUs.
 total_frames: 5120000
@@ -30,5 +30,5 @@ hydra:
   sweeper:
     params:
       env: search
-      +exp: traj20_robot,baseline,proximity
       seed: 0,1,2
+      +exp: traj20_robot,baseline,proximity

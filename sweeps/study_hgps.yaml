@@ -2,7 +2,7 @@
 # The study's optional row (issue 11: "Baseline with hGPS if budget allows"): the Baseline
 # given the humanoid's GPS (privileged, the paper's Table 1 "Baseline, GT hGPS" row), three
 # training seeds, the same budget and task as sweeps/study.yaml, into results/study/.
-#   train:    python train.py -m +sweep=study_hgps   (or python scripts/run_study.py, after the other rows)
+#   train:    python train.py -m +sweep=study_hgps resume=auto   (after the other rows)
 total_frames: 5120000
 checkpoint_every: 204800
 snapshot_every: 1024000
@@ -24,5 +24,5 @@ hydra:
   sweeper:
     params:
       env: search
-      +exp: baseline_hgps
       seed: 0,1,2
+      +exp: baseline_hgps

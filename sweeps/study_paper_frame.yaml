@@ -2,7 +2,7 @@
 # The diagnosis row of the study (issue 11): SDA stage 1 with the paper's world-frame
 # trajectory ("traj20"), one training seed, the same budget and task as sweeps/study.yaml,
 # into results/study/traj20_seed0. It shows whether the paper's input is used at all here.
-#   train:    python train.py -m +sweep=study_paper_frame   (or python scripts/run_study.py)
+#   train:    python train.py -m +sweep=study_paper_frame resume=auto
 total_frames: 5120000
 checkpoint_every: 204800
 snapshot_every: 1024000
@@ -24,5 +24,5 @@ hydra:
   sweeper:
     params:
       env: search
-      +exp: traj20
       seed: 0
+      +exp: traj20

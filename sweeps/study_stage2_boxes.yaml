@@ -8,8 +8,8 @@
 # also reads each step's boxes (stage2.history_inputs). Seed 0, 100 test episodes, paired
 # against the DAgger-mix row: F 0.18 vs 0.09 (p 0.004), CR 0.04 vs 0.13 (p 0.02), ES 0.24 vs
 # 0.14 (p 0.06), S 0.48 vs 0.40 (p 0.2); results/study/stage2_boxes_seed0.md.
-#   train:    python scripts/run_study.py  (after the main sweeps)  or  python train.py -m +sweep=study_stage2_boxes
-#   evaluate: python scripts/evaluate_study.py   (row "SDA S2, DAgger mix + relative + boxes")
+#   train:    python train.py -m +sweep=study_stage2_boxes resume=auto  (after the main sweeps)
+#   evaluate: python -m sda.eval.study   (row "SDA S2, DAgger mix + relative + boxes")
 stage: 2
 stage1_checkpoint: results/study/${exp_name}_seed${seed}
 total_frames: 1024000
@@ -36,5 +36,5 @@ hydra:
   sweeper:
     params:
       env: search
-      +exp: traj20_robot
       seed: 0,1,2
+      +exp: traj20_robot

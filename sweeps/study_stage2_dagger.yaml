@@ -8,8 +8,8 @@
 #     true z (stage2.expert_share, DAgger's mixture);
 #   * the MSE is ruled by the far humanoid's large latents (|z| ~ 20 finding, ~ 2 following):
 #     stage2.loss=relative weighs each step's error by its |z|^2.
-#   train:    python scripts/run_study.py  (after the main sweeps)  or  python train.py -m +sweep=study_stage2_dagger
-#   evaluate: python scripts/evaluate_study.py   (row "SDA S2, DAgger mix + relative")
+#   train:    python train.py -m +sweep=study_stage2_dagger resume=auto  (after the main sweeps)
+#   evaluate: python -m sda.eval.study   (row "SDA S2, DAgger mix + relative")
 stage: 2
 stage1_checkpoint: results/study/${exp_name}_seed${seed}
 total_frames: 1024000
@@ -35,5 +35,5 @@ hydra:
   sweeper:
     params:
       env: search
-      +exp: traj20_robot
       seed: 0,1,2
+      +exp: traj20_robot

@@ -1,6 +1,6 @@
-"""The study's tools: finalizing a finished run, and the resumable queue of scripts/run_study.py."""
+"""The study's tools: finalizing a finished run, the study's jobs, and its evaluation
+(``python -m sda.eval.study``)."""
 
-import importlib.util
 import json
 import sys
 from pathlib import Path
@@ -9,18 +9,11 @@ import numpy as np
 import pytest
 
 from sda.checkpoint import finalize, load_checkpoint, newest_frames
+from sda.eval import study as evaluate_study
 from sda.models.loading import load_agent
 from tests.test_train import trainer
 
 ROOT = Path(__file__).resolve().parent.parent
-
-
-def load_script(name: str):
-    spec = importlib.util.spec_from_file_location(name, ROOT / "scripts" / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[name] = module  # its dataclasses look their module up there
-    spec.loader.exec_module(module)
-    return module
 
 
 def test_finalize_keeps_the_newest_weights_without_optimiser_and_resume_is_a_no_op(tmp_path):
@@ -47,8 +40,8 @@ def test_finalize_keeps_the_newest_weights_without_optimiser_and_resume_is_a_no_
 
 
 def test_the_study_queue_is_the_sweep_files_jobs_seed_by_seed():
-    study = load_script("run_study")
-    jobs = study.study_queue()
+    from omegaconf import OmegaConf
+    jobs = evaluate_study.study_queue()
     names = [job.run_dir.name for job in jobs]
     assert names[:4] == ["traj20_robot_seed0", "baseline_seed0", "proximity_seed0", "traj20_robot_stage2_seed0"]
     assert names[-10:] == [f"traj20_robot_stage2_{row}_seed{s}" for row in ("boxes", "dagger") for s in range(3)] + [
@@ -61,26 +54,9 @@ def test_the_study_queue_is_the_sweep_files_jobs_seed_by_seed():
     stage2 = jobs[3]
     assert stage2.needs == ROOT / "results/study/traj20_robot_seed0" and stage2.total_frames == 1_024_000
     assert all(job.env == "search" and job.run_dir.parent == ROOT / "results/study" for job in jobs)
-    command = jobs[0].command("python", threads=1)
-    assert "+sweep=study" in command and "+exp=traj20_robot" in command and "threads=1" in command
-
-
-def test_a_lane_waits_for_stage1_and_skips_finished_runs(tmp_path):
-    study = load_script("run_study")
-    trainer(tmp_path / "s1", frames=64).train()
-    s1 = study.Job("study", "traj20", 0, "search", tmp_path / "s1", 64, None)
-    s2 = study.Job("study_stage2", "traj20", 0, "search", tmp_path / "s2", 64, tmp_path / "s1")
-    s1_long = study.Job("study", "traj20", 0, "search", tmp_path / "s1", 128, None)
-    lanes = study.Lanes([s1, s2], "python", 1, tmp_path)
-    assert lanes.pick() == s2  # s1 is done, so s2 may start
-    assert lanes.pick() is None  # s2 is taken by a lane: wait
-    other = study.Job("study", "baseline", 0, "search", tmp_path / "b", 64, None)
-    assert study.Lanes([other, s1, s2], "python", 1, tmp_path).pick() == s2  # a ready stage 2 goes first
-    diagnosis = study.Job(study.LATER_SWEEPS[0], "traj20", 0, "search", tmp_path / "d", 64, tmp_path / "s1")
-    assert study.Lanes([diagnosis, other, s1], "python", 1, tmp_path).pick() == other  # the main rows first
-    waiting = study.Lanes([s1_long, s2], "python", 1, tmp_path)
-    assert waiting.pick() == s1_long  # not finished at 128 frames: resume it first
-    assert waiting.pick() is None  # s2 needs s1_long done
+    for name in evaluate_study.MAIN_SWEEPS:  # a multirun of the sweep goes seed by seed too
+        params = OmegaConf.load(ROOT / "sweeps" / f"{name}.yaml").hydra.sweeper.params
+        assert list(params).index("seed") < list(params).index("+exp"), name
 
 
 def test_snapshots_are_weights_only_and_kept_beside_the_rotating_checkpoints(tmp_path):
@@ -95,17 +71,7 @@ def test_snapshots_are_weights_only_and_kept_beside_the_rotating_checkpoints(tmp
         trainer(tmp_path / "bad", snapshot_every=96)
 
 
-def test_a_lane_skips_a_run_another_process_trains(tmp_path):
-    from sda.checkpoint import claim_run_dir
-    study = load_script("run_study")
-    job = study.Job("study", "traj20", 0, "search", tmp_path / "run", 64, None)
-    with claim_run_dir(tmp_path / "run", resume=False):
-        assert study.in_use(tmp_path / "run") and study.Lanes([job], "python", 1, tmp_path).pick() is None
-    assert not study.in_use(tmp_path / "run") and study.Lanes([job], "python", 1, tmp_path).pick() == job
-
-
 def test_the_goals_table_judges_the_issue_bar_from_seed_summaries():
-    evaluate_study = load_script("evaluate_study")
 
     def seeds(S, SPS):
         return [{"S": a, "SPS": b, "F": a, "ES": b} for a, b in zip(S, SPS)]  # F, ES: the same numbers
@@ -133,16 +99,15 @@ def test_evaluate_study_builds_the_table_from_finished_runs_and_keeps_evaluation
     from sda.train.stage1 import Stage1Trainer
     from sda.transforms.stack import TransformsConfig
     from tests.stage_runs import MODEL, config, stage2
-    run_study, evaluate_study = load_script("run_study"), load_script("evaluate_study")
     baseline = config(model=dataclasses.replace(MODEL, privileged="none"), transforms=TransformsConfig(traj_length=0),
                       snapshot_every=64)
     for name, cfg in {"baseline_seed0": baseline, "traj20_robot_seed0": config(snapshot_every=64)}.items():
         Stage1Trainer(cfg, tmp_path / name, RunLogger(tmp_path / name, name, ["csv"], progress=False)).train()
     stage2(tmp_path, tmp_path / "traj20_robot_seed0", frames=64).train()
     (tmp_path / "stage2").rename(tmp_path / "traj20_robot_stage2_seed0")
-    jobs = [run_study.Job("s", name.rsplit("_seed", 1)[0], 0, "search", tmp_path / name, 64, None)
+    jobs = [evaluate_study.Job("s", name.rsplit("_seed", 1)[0], 0, "search", tmp_path / name, 64, None)
             for name in ("baseline_seed0", "traj20_robot_seed0", "traj20_robot_stage2_seed0")]
-    jobs.append(run_study.Job("s", "proximity", 0, "search", tmp_path / "proximity_seed0", 64, None))
+    jobs.append(evaluate_study.Job("s", "proximity", 0, "search", tmp_path / "proximity_seed0", 64, None))
     quick = ["env.max_steps=30", "num_envs=2"]
     table = evaluate_study.study_table(jobs, tmp_path, episodes=2, overrides=quick)
     out = capsys.readouterr().out
@@ -166,7 +131,7 @@ def test_evaluate_study_builds_the_table_from_finished_runs_and_keeps_evaluation
     # a second seed finishes: only it is evaluated, its episodes added to the kept ones
     Stage1Trainer(config(snapshot_every=64, seed=1), tmp_path / "traj20_robot_seed1",
                   RunLogger(tmp_path / "traj20_robot_seed1", "s1", ["csv"], progress=False)).train()
-    jobs.append(run_study.Job("s", "traj20_robot", 1, "search", tmp_path / "traj20_robot_seed1", 64, None))
+    jobs.append(evaluate_study.Job("s", "traj20_robot", 1, "search", tmp_path / "traj20_robot_seed1", 64, None))
     before = json.loads((tmp_path / "eval_sda_stage1" / "summary.json").read_text())["per_run"]
     table = evaluate_study.study_table(jobs, tmp_path, episodes=2, overrides=quick)
     out = capsys.readouterr().out
@@ -187,7 +152,6 @@ def test_evaluate_study_builds_the_table_from_finished_runs_and_keeps_evaluation
 
 
 def test_only_the_study_settings_write_to_the_committed_results():
-    evaluate_study = load_script("evaluate_study")
     committed = evaluate_study.COMMITTED
     assert evaluate_study.default_out(100) == committed
     assert evaluate_study.default_out(100, ["threads=1", "num_envs=20", "progress=false"]) == committed
@@ -209,7 +173,6 @@ def test_a_row_is_evaluated_with_the_sensors_its_runs_were_trained_with(tmp_path
     from sda.train.stage1 import Stage1Trainer
     from sda.transforms.stack import TransformsConfig
     from tests.stage_runs import MODEL, SIM, config
-    evaluate_study = load_script("evaluate_study")
     run = tmp_path / "baseline_hgps_seed0"
     cameras = ["arm", "stereo_left", "stereo_right"]
     cfg = config(model=dataclasses.replace(MODEL, privileged="hgps"), transforms=TransformsConfig(traj_length=0),
@@ -230,7 +193,6 @@ def test_the_readme_results_are_the_summary_the_study_evaluation_writes():
     """The README's results block is generated (never typed): it equals
     results/study/summary.md, which equals the summary of the committed evaluations."""
     from sda.eval.report import seed_means
-    evaluate_study = load_script("evaluate_study")
     root = evaluate_study.ROOT
     readme = (root / "README.md").read_text()
     block = readme.split(evaluate_study.README_START + "\n", 1)[1].split(evaluate_study.README_END, 1)[0]

@@ -1,27 +1,39 @@
-"""Evaluate the study (the paper's main comparison on env=search) and print its table: every finished run of
-``scripts/run_study.py`` on the same 100 test episodes of env=search, deterministic
-actions, then ``sda.eval.report`` with Welch's t-test of SDA stage 2 against each row and
-the paper's Table 1 beside it (written to ``results/study/table.md``).
+"""Evaluate the study (the paper's main comparison on env=search) and print its table:
+every finished run of the study's sweeps on the same 100 test episodes of env=search,
+deterministic actions, then ``sda.eval.report`` with Welch's t-test of SDA stage 2
+against each row and the paper's Table 1 beside it (written to
+``results/study/table.md``).
 
-    python scripts/evaluate_study.py              # evaluates what is new, keeps the rest
-    python scripts/evaluate_study.py --redo       # evaluates every row again
-    python scripts/evaluate_study.py --episodes 20 env.max_steps=500   # a quick look, in outputs/
-    python scripts/evaluate_study.py --budget     # seed 0 of each row at every snapshot, paired tests
+    python train.py -m +sweep=study hydra/launcher=local resume=auto   # train stage 1 (stop and restart at will)
+    python train.py -m +sweep=study_stage2 resume=auto                 # then stage 2 on each SDA run
+    python -m sda.eval.study              # evaluates what is new, keeps the rest
+    python -m sda.eval.study --redo       # evaluates every row again
+    python -m sda.eval.study --episodes 20 env.max_steps=500   # a quick look, in outputs/
+    python -m sda.eval.study --budget     # seed 0 of each row at every snapshot, paired tests
+
+The study's jobs are those of its sweep files (``sweeps/study.yaml``,
+``study_stage2.yaml``, then the diagnosis rows ``study_stage2_boxes``,
+``study_stage2_dagger``, ``study_paper_frame`` and ``study_hgps``), seed by seed; each
+runs in its own directory under ``results/study/``. A finished run is kept weights-only
+(``python -m sda.checkpoint finalize RUN``) before its checkpoint is committed.
 
 Only the study's own settings (100 episodes, no override that changes a number) write to
-the committed ``results/study``; any other call writes to ``outputs/study_eval/<settings>``
-(or ``--out DIR``). Each evaluation records its settings, and a call never replaces one
-made with other settings unless ``--replace`` says so.
+the committed ``results/study``; any other call writes to
+``outputs/study_eval/<settings>`` (or ``--out DIR``). Each evaluation records its
+settings, and a call never replaces one made with other settings unless ``--replace``
+says so.
 
-A row is evaluated over its finished training seeds into ``results/study/eval_ROW``:
-a seed that finished since is evaluated alone (one ``evaluate.py`` call) and its episodes
+A row is evaluated over its finished training seeds into ``results/study/eval_ROW``: a
+seed that finished since is evaluated alone (one ``evaluate.py`` call) and its episodes
 are added to those of the seeds evaluated before, which are kept (deterministic actions
-on the same episodes give the same numbers again). Unfinished runs are named and left out.
+on the same episodes give the same numbers again). Unfinished runs are named and left
+out.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import hashlib
 import shutil
 import subprocess
@@ -29,16 +41,63 @@ import sys
 from pathlib import Path
 
 import numpy as np
+from omegaconf import OmegaConf
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from run_study import ROOT, study_queue  # noqa: E402
+from sda.checkpoint import frames_of, newest_frames
+from sda.eval.paired import paired_rows, paired_table, read_episodes
+from sda.eval.report import seed_means
+from sda.eval.runner import read_evaluation, read_summary, summary_of, write_evaluation
+from sda.eval.tables import welch
+from sda.models.loading import trained_sensors
+from sda.resources import config_dirs
 
-from sda.checkpoint import frames_of  # noqa: E402
-from sda.eval.paired import paired_rows, paired_table, read_episodes  # noqa: E402
-from sda.eval.report import seed_means  # noqa: E402
-from sda.eval.runner import read_evaluation, read_summary, summary_of, write_evaluation  # noqa: E402
-from sda.eval.tables import welch  # noqa: E402
-from sda.models.loading import trained_sensors  # noqa: E402
+ROOT = Path(__file__).resolve().parents[2]  # the checkout: its results/ and runs
+MAIN_SWEEPS = ("study", "study_stage2")  # interleaved seed by seed
+# diagnosis rows, after all of the main ones; boxes first: the best stage 2 so far; the
+# optional privileged Baseline (hGPS) last
+LATER_SWEEPS = ("study_stage2_boxes", "study_stage2_dagger", "study_paper_frame", "study_hgps")
+
+
+@dataclasses.dataclass(frozen=True)
+class Job:
+    sweep: str
+    exp: str
+    seed: int
+    env: str
+    run_dir: Path
+    total_frames: int
+    needs: Path | None  # a stage-1 run that must be finished first
+
+    def done(self) -> bool:
+        return newest_frames(self.run_dir) >= self.total_frames
+
+
+def sweep_jobs(name: str) -> list[Job]:
+    """The jobs of one sweep file, from its sweeper params and its run-directory pattern."""
+    cfg = OmegaConf.to_container(OmegaConf.load(config_dirs()[1] / f"{name}.yaml"))  # unresolved ${...}
+    sweep, params = cfg["hydra"]["sweep"], cfg["hydra"]["sweeper"]["params"]
+    pattern = f"{sweep['dir']}/{sweep['subdir']}"
+    jobs = []
+    for seed in str(params["seed"]).split(","):
+        for exp in str(params["+exp"]).split(","):
+            fill = {"${exp_name}": exp, "${seed}": seed}  # exp_name is the exp file's name in every row
+
+            def filled(text: str, fill=fill) -> Path:
+                for key, value in fill.items():
+                    text = text.replace(key, value)
+                return ROOT / text
+
+            stage1 = cfg.get("stage1_checkpoint")
+            jobs.append(Job(name, exp, int(seed), str(params["env"]), filled(pattern), int(cfg["total_frames"]),
+                            filled(stage1) if stage1 else None))
+    return jobs
+
+
+def study_queue(main=MAIN_SWEEPS, later=LATER_SWEEPS) -> list[Job]:
+    jobs = [job for name in main for job in sweep_jobs(name)]
+    jobs.sort(key=lambda job: (job.seed, main.index(job.sweep)))  # stable: rows keep their sweep order
+    return jobs + [job for name in later for job in sweep_jobs(name)]
+
 
 # table row -> (its eval directory, the runs' exp (run directory prefix), evaluated agent)
 ROWS = {
@@ -135,7 +194,7 @@ def evaluate(eval_dir: Path, agent: str, runs: list[str], episodes: int, python:
     evaluation never costs the previous one and a new seed costs only its own episodes."""
     fresh = eval_dir.with_name(eval_dir.name + ".new")
     shutil.rmtree(fresh, ignore_errors=True)  # a partial one from an interrupted call
-    subprocess.run([python, str(ROOT / "evaluate.py"), f"agent={agent}", f"checkpoints=[{','.join(runs)}]",
+    subprocess.run([python, "-m", "sda.eval", f"agent={agent}", f"checkpoints=[{','.join(runs)}]",
                     "+env=search", "env.split=test", f"episodes={episodes}", "num_envs=10", "progress=false",
                     f"hydra.run.dir={fresh}", *trained_sensors(ROOT / runs[0]), *overrides], cwd=ROOT, check=True)
     rows, summary = read_evaluation(fresh)
@@ -151,7 +210,7 @@ def evaluate(eval_dir: Path, agent: str, runs: list[str], episodes: int, python:
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m sda.eval.study", description=__doc__.split("\n\n")[0])
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--redo", action="store_true", help="evaluate every row again")
     parser.add_argument("--python", default=sys.executable)
@@ -214,7 +273,7 @@ def study_table(jobs, out: Path, episodes: int = STUDY_EPISODES, redo: bool = Fa
 SEED_METRICS = ("S", "SPS", "F", "CR", "ES")
 
 
-README_START, README_END = "<!-- results: scripts/evaluate_study.py writes this block -->", "<!-- results end -->"
+README_START, README_END = "<!-- results: python -m sda.eval.study writes this block -->", "<!-- results end -->"
 
 
 def summary_table(per_run: dict[str, dict[str, dict]]) -> str:
