@@ -40,18 +40,20 @@ def test_evaluate_prints_the_metrics_table_and_writes_episodes(tmp_path):
 
 @pytest.mark.slow
 def test_entry_points_reject_bad_config(tmp_path):
-    proc = run("evaluate.py", "envv.split=val", cwd=tmp_path)
-    assert proc.returncode != 0 and "Key 'envv' not in 'EvalConfig'" in proc.stderr
-    proc = run("evaluate.py", "agent=ppo", cwd=tmp_path)
-    assert proc.returncode != 0 and "agent='ppo' is unknown" in proc.stderr
-    proc = run("train.py", "+exp=traj20", "modle.hidden_size=3", cwd=tmp_path)
-    assert proc.returncode != 0 and "Key 'modle' not in 'TrainConfig'" in proc.stderr
-    proc = run("train.py", "+exp=traj20", "total_frames=many", cwd=tmp_path)
-    assert proc.returncode != 0 and "total_frames" in proc.stderr
-    proc = run("train.py", "+exp=traj21", cwd=tmp_path)
-    assert proc.returncode != 0 and "traj21" in proc.stderr
-    proc = run("train.py", "model.traj_encoder=cnn", *TINY, cwd=tmp_path)
-    assert proc.returncode != 0 and "traj_encoder" in proc.stderr
+    cases = [  # (script, overrides, what stderr must name); started at once, as the start-up dominates
+        ("evaluate.py", ["envv.split=val"], "Key 'envv' not in 'EvalConfig'"),
+        ("evaluate.py", ["agent=ppo"], "agent='ppo' is unknown"),
+        ("train.py", ["+exp=traj20", "modle.hidden_size=3"], "Key 'modle' not in 'TrainConfig'"),
+        ("train.py", ["+exp=traj20", "total_frames=many"], "total_frames"),
+        ("train.py", ["+exp=traj21"], "traj21"),
+        ("train.py", ["model.traj_encoder=cnn", *TINY], "traj_encoder"),
+    ]
+    procs = [subprocess.Popen([sys.executable, str(ROOT / script), *overrides, f"hydra.run.dir={tmp_path / str(i)}"],
+                              cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+             for i, (script, overrides, _) in enumerate(cases)]
+    for proc, (script, overrides, named) in zip(procs, cases):
+        _, stderr = proc.communicate(timeout=600)
+        assert proc.returncode != 0 and named in stderr, (script, overrides, stderr[-2000:])
 
 
 @pytest.mark.slow
