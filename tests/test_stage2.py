@@ -83,7 +83,8 @@ def test_expert_share_collects_with_the_true_z_in_some_sub_envs_and_deploys_with
     import dataclasses
 
     from tests.stage_runs import S2
-    trainer = stage2(tmp_path, stage1_run, stage2=dataclasses.replace(S2, expert_share=0.5, loss="relative"))
+    trainer = stage2(tmp_path, stage1_run, frames=512,  # one segment is enough to see both logged
+                     stage2=dataclasses.replace(S2, expert_share=0.5, loss="relative"))
     env = trainer.make_env_factory()(seed=0)
     reset = env.reset()
     td = trainer.policy(reset.clone())

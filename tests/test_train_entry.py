@@ -47,6 +47,7 @@ def test_entry_points_reject_bad_config(tmp_path):
         ("train.py", ["+exp=traj20", "total_frames=many"], "total_frames"),
         ("train.py", ["+exp=traj21"], "traj21"),
         ("train.py", ["model.traj_encoder=cnn", *TINY], "traj_encoder"),
+        ("train.py", [*TINY, "resume=true"], "no checkpoint under"),  # resume with nothing to resume
     ]
     procs = [subprocess.Popen([sys.executable, str(ROOT / script), *overrides, f"hydra.run.dir={tmp_path / str(i)}"],
                               cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
@@ -70,9 +71,9 @@ def test_train_writes_curves_and_checkpoints(tmp_path):
 
 @pytest.mark.slow
 def test_killed_run_resumes_on_the_same_curve(tmp_path):
-    args = ["+exp=traj5", *TINY, "total_frames=512", "checkpoint_every=128", "seed=3"]
+    args = ["+exp=traj5", *TINY, "total_frames=512", "checkpoint_every=128", "seed=3", "threads=1"]
     whole = tmp_path / "whole"
-    assert run("train.py", *args, cwd=whole).returncode == 0
+    reference = run("train.py", *args, cwd=whole, wait=False)  # beside the cut run: one thread each
     cut = tmp_path / "cut"
     proc = run("train.py", *args, cwd=cut, wait=False)
     deadline = time.time() + 300
@@ -84,44 +85,43 @@ def test_killed_run_resumes_on_the_same_curve(tmp_path):
     assert saved and saved[-1].name != "ckpt_000000000512.pt", "the run ended before it could be killed"
     resumed = run("train.py", *args, "resume=true", cwd=cut)
     assert resumed.returncode == 0, resumed.stderr
+    assert reference.wait(timeout=600) == 0
     for name in ("train/loss_objective", "train/loss_critic", "train/kl_approx"):
         assert curve(cut, name) == curve(whole, name), name
 
 
 @pytest.mark.slow
 def test_resume_auto_starts_fresh_then_continues_the_same_curve(tmp_path):
-    args = ["+exp=traj5", *TINY, "checkpoint_every=64", "seed=1"]
+    args = ["+exp=traj5", *TINY, "checkpoint_every=64", "seed=1", "threads=1"]
     whole = tmp_path / "whole"
-    assert run("train.py", *args, "total_frames=192", cwd=whole).returncode == 0
+    reference = run("train.py", *args, "total_frames=192", cwd=whole, wait=False)  # beside the others
     auto = tmp_path / "auto"
     first = run("train.py", *args, "total_frames=128", "resume=auto", cwd=auto)  # nothing there: a fresh start
     assert first.returncode == 0, first.stderr
     again = run("train.py", *args, "total_frames=192", "resume=auto", cwd=auto)  # a checkpoint: continue it
     assert again.returncode == 0, again.stderr
+    assert reference.wait(timeout=600) == 0
     assert curve(auto, "train/loss_objective") == curve(whole, "train/loss_objective")
     bad = run("train.py", *args, "resume=maybe", cwd=tmp_path / "bad")
     assert bad.returncode != 0 and "resume='maybe' is invalid: true, false or auto" in bad.stderr
 
 
 @pytest.mark.slow
-def test_resume_without_a_checkpoint_says_so(tmp_path):
-    proc = run("train.py", *TINY, "resume=true", cwd=tmp_path)
-    assert proc.returncode != 0 and "no checkpoint under" in proc.stderr
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize("launcher", ["basic", "joblib"])
-def test_a_sweep_file_launches_one_named_run_per_row(tmp_path, launcher):
-    proc = subprocess.run([sys.executable, str(ROOT / "train.py"), "-m", "+sweep=traj_encoder", "seed=0", *TINY,
-                           "total_frames=64", "checkpoint_every=64", f"hydra.sweep.dir={tmp_path}",
-                           f"hydra/launcher={launcher}",
-                           *(["hydra.launcher.n_jobs=2"] if launcher == "joblib" else [])],
-                          capture_output=True, text=True, cwd=ROOT, timeout=600)
-    assert proc.returncode == 0, proc.stderr
-    assert ("Launching 2 jobs" if launcher == "basic" else "Joblib.Parallel(n_jobs=2") in proc.stdout + proc.stderr
-    for job in ("traj20_seed0", "traj20_transformer_seed0"):
-        assert (tmp_path / job / "checkpoints" / "ckpt_000000000064.pt").is_file()
-    assert "traj_encoder: transformer" in (tmp_path / "traj20_transformer_seed0" / ".hydra" / "config.yaml").read_text()
+def test_a_sweep_file_launches_one_named_run_per_row_with_either_launcher(tmp_path):
+    launchers = {"basic": [], "joblib": ["hydra.launcher.n_jobs=2"]}  # both sweeps at once
+    procs = {launcher: subprocess.Popen(
+        [sys.executable, str(ROOT / "train.py"), "-m", "+sweep=traj_encoder", "seed=0", *TINY, "total_frames=64",
+         "checkpoint_every=64", "threads=1", f"hydra.sweep.dir={tmp_path / launcher}", f"hydra/launcher={launcher}",
+         *extra], cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        for launcher, extra in launchers.items()}
+    for launcher, proc in procs.items():
+        output, _ = proc.communicate(timeout=600)
+        assert proc.returncode == 0, output[-3000:]
+        assert ("Launching 2 jobs" if launcher == "basic" else "Joblib.Parallel(n_jobs=2") in output
+        for job in ("traj20_seed0", "traj20_transformer_seed0"):
+            assert (tmp_path / launcher / job / "checkpoints" / "ckpt_000000000064.pt").is_file()
+        config = (tmp_path / launcher / "traj20_transformer_seed0" / ".hydra" / "config.yaml").read_text()
+        assert "traj_encoder: transformer" in config
 
 
 def _sweep_files():
@@ -162,29 +162,30 @@ def test_cluster_and_local_launcher_configs_compose(launcher, target):
 
 def sweep(*overrides, sweep_dir, wait=True):
     cmd = [sys.executable, str(ROOT / "train.py"), "-m", "+exp=traj5", *TINY, "env.max_steps=32", "seed=0,1",
-           "total_frames=1024", "checkpoint_every=256", "resume=auto", *overrides,
+           "total_frames=1024", "checkpoint_every=256", "resume=auto", "threads=1", *overrides,
            f"hydra.sweep.dir={sweep_dir}", "hydra.sweep.subdir=seed${seed}"]
-    if not wait:
-        return subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    if not wait:  # its stderr goes to a file beside the sweep: a pipe nobody reads could fill and block it
+        Path(sweep_dir).parent.mkdir(parents=True, exist_ok=True)
+        with open(f"{sweep_dir}.stderr", "w") as stderr:
+            return subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=stderr, text=True)
     return subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=900)
 
 
 @pytest.mark.slow
 def test_a_sweep_stopped_by_sigterm_and_started_again_finishes_every_job_on_the_uninterrupted_curves(tmp_path):
     from sda.train.segments import EXIT_INTERRUPTED
-    whole = sweep(sweep_dir=tmp_path / "whole")
-    assert whole.returncode == 0, whole.stderr
+    whole = sweep(sweep_dir=tmp_path / "whole", wait=False)  # beside the cut sweep: one thread each
     proc = sweep(sweep_dir=tmp_path / "cut", wait=False)
     first = tmp_path / "cut" / "seed0" / "checkpoints"
     deadline = time.time() + 300
     while not list(first.glob("ckpt_*.pt")) and time.time() < deadline:  # job 0 is in its second segment
         time.sleep(0.05)
     proc.send_signal(signal.SIGTERM)
-    _, stderr = proc.communicate(timeout=300)
-    assert proc.returncode == EXIT_INTERRUPTED, stderr
+    assert proc.wait(timeout=300) == EXIT_INTERRUPTED, Path(f"{tmp_path / 'cut'}.stderr").read_text()[-3000:]
     assert not (tmp_path / "cut" / "seed1" / "checkpoints").exists()  # the sweep stopped with job 0
     again = sweep(sweep_dir=tmp_path / "cut")
     assert again.returncode == 0, again.stderr
+    assert whole.wait(timeout=600) == 0, Path(f"{tmp_path / 'whole'}.stderr").read_text()[-3000:]
     for seed in (0, 1):
         for name in ("train/loss_objective", "episode/return"):
             assert curve(tmp_path / "cut" / f"seed{seed}", name) == curve(tmp_path / "whole" / f"seed{seed}", name)
