@@ -7,9 +7,9 @@
     agent = sda.zoo.load("sda_stage2_boxes", seed=1)        # a LoadedAgent (sda.models.loading)
     rows, summary = sda.zoo.evaluate("sda_stage2_boxes", seed=1, episodes=10)
 
-Each entry names its row of the study's table, the agent kind that plays it, its runs
-under ``results/study/`` (one finished, weights-only checkpoint per training seed, with
-its sha256), the committed evaluation its metrics come from, and the sweep file and
+Each entry names its row of the study's or a paper table's, the agent kind that plays it,
+its runs (under ``results/study/`` or ``results/tables/runs/``; one finished, weights-only
+checkpoint per training seed, with its sha256), the committed evaluation its metrics come from, and the sweep file and
 ``+exp`` row that trained it (``sweeps/NAME.yaml``; every run is ``env=search`` with the
 study's pinned shape). The weights live in the repository's ``results/``: the zoo works
 from a checkout. Loading checks the file's sha256 first.
@@ -32,7 +32,6 @@ from sda.models.loading import LoadedAgent, load_agent, trained_sensors
 from sda.resources import config_dirs
 
 ROOT = Path(__file__).resolve().parents[1]
-STUDY = ROOT / "results" / "study"
 # How the study evaluated every row (sda.eval.study): the calibrated task's test
 # split, 10 sub-envs at a time, one thread (the committed CSVs are bit-exact at that batch
 # shape and thread count).
@@ -42,48 +41,48 @@ METRICS = ("S", "SPS", "F", "CR", "ES")
 
 @dataclass(frozen=True)
 class ZooEntry:
-    row: str  # the study table's row
+    row: str  # the row of the study or of a paper table it plays
     agent: str  # the trained agent kind that plays it (sda.eval.agents.AGENTS)
-    prefix: str  # its runs: results/study/PREFIX_seedN
-    evaluation: str  # its committed evaluation: results/study/eval_EVALUATION
+    prefix: str  # its runs: RUNS/PREFIX_seedN
+    evaluation: str  # its committed evaluation folder, from the checkout
     sweep: str  # the sweep file that trained it: sweeps/SWEEP.yaml
     overrides: str  # its train.py row
     sha256: dict  # training seed -> the sha256 of its finished checkpoint
+    runs: str = "results/study"  # where its run directories are, from the checkout
 
     def run(self, seed: int) -> Path:
         if seed not in self.sha256:
             raise ValueError(f"seed={seed} is not in the zoo for this policy; its seeds are {sorted(self.sha256)}")
-        return STUDY / f"{self.prefix}_seed{seed}"
+        return ROOT / self.runs / f"{self.prefix}_seed{seed}"
 
     def metrics(self, seed: int) -> dict:
         """The metric means of this seed in the committed evaluation."""
-        means = seed_means(STUDY / f"eval_{self.evaluation}")
-        return means[str(self.run(seed).relative_to(ROOT))]
+        return seed_means(ROOT / self.evaluation)[str(self.run(seed).relative_to(ROOT))]
 
 
 ZOO = {
-    "baseline": ZooEntry("Baseline", "stage1", "baseline", "baseline",
+    "baseline": ZooEntry("Baseline", "stage1", "baseline", "results/study/eval_baseline",
                       "study", "+exp=baseline",
                       {
                        0: "a1b2d706cd3c26561366719f0f24323d66c24c94b5b02b505302a470ee5a3077",
                        1: "cd59de91801bdbf33ed52d2baae44024b748d4992fca1250f352c9c01aae2d30",
                        2: "06b5ddbb9772ed1cdf1f4277033f97ce1d5eee20f7d40ce1944e0d5a4b483692",
                       }),
-    "proximity": ZooEntry("Baseline+Proximity", "stage1", "proximity", "proximity",
+    "proximity": ZooEntry("Baseline+Proximity", "stage1", "proximity", "results/study/eval_proximity",
                       "study", "+exp=proximity",
                       {
                        0: "e60cc4191882621e126d54ab4c91f8faf3b30cfc61d50217f76ba035e94960a4",
                        1: "cfb32629a95ce4b54b700e5c6bfbfa1e1d3bde7d024dc2b63239a5f9c5cd3ce0",
                        2: "b20b7c7e5bd1e2123d1db5293aa28088f6ac789e35a76d9287feeefd3d92b779",
                       }),
-    "sda_stage1": ZooEntry("SDA S1 (GT traj)", "stage1", "traj20_robot", "sda_stage1",
+    "sda_stage1": ZooEntry("SDA S1 (GT traj)", "stage1", "traj20_robot", "results/study/eval_sda_stage1",
                       "study", "+exp=traj20_robot",
                       {
                        0: "e698ea3be50c7deb4a390d1db677ef5433285a79f4f8fedbd104f09bc7f54bfe",
                        1: "05e7c045374ed259db3d757f4ddaae773e8f2c3cf8676a01c596558654b12532",
                        2: "2c406e2c10753f9acf8162051b0070e51c09020d52d5552ddf471eb6a4f16681",
                       }),
-    "sda_stage2": ZooEntry("SDA S2", "stage2", "traj20_robot_stage2", "sda_stage2",
+    "sda_stage2": ZooEntry("SDA S2", "stage2", "traj20_robot_stage2", "results/study/eval_sda_stage2",
                       "study_stage2", "+exp=traj20_robot stage=2",
                       {
                        0: "b11508ddea1b7024a1e6cbd17ef45c9127189006779ee08148206cdab9376cc4",
@@ -91,25 +90,29 @@ ZOO = {
                        2: "807f14f4b6bc7bafc4f0d363caffd93367f756f3f7b158f228a2e3ea05c09485",
                       }),
     "sda_stage2_dagger": ZooEntry("SDA S2, DAgger mix + relative loss", "stage2", "traj20_robot_stage2_dagger",
-                      "sda_stage2_dagger", "study_stage2_dagger", "+exp=traj20_robot stage=2",
+                      "results/study/eval_sda_stage2_dagger", "study_stage2_dagger", "+exp=traj20_robot stage=2",
                       {
                        0: "5ccbb24b3958c22bd31f4aa8782722fcf8f4ac8a0138d0c54edf2927f4efd140",
                        1: "3929f25641fa0ff52dcb6d249c5fdabe1c8e4d90d4459a22d0bbd7a78a81ec06",
                        2: "f8a6998c22a1eb19d0a5d1aa103ab5829c5e788ca1158e87ff8a9a8985e4bbff",
                       }),
     "sda_stage2_boxes": ZooEntry("SDA S2, DAgger mix + relative + boxes", "stage2", "traj20_robot_stage2_boxes",
-                      "sda_stage2_boxes", "study_stage2_boxes", "+exp=traj20_robot stage=2",
+                      "results/study/eval_sda_stage2_boxes", "study_stage2_boxes", "+exp=traj20_robot stage=2",
                       {
                        0: "e2458e1d00aafa6678b30ebd0633cd18b73698a99d2e94d6b097f05ece0971aa",
                        1: "005422d3d32e59103d3c5ec77cca89875b307275d7a574342a2bd9feebb0808d",
                        2: "71b30172cda8a205402289e38efd59b4822df154ec61c4bcd45acdb8dfaf6477",
                       }),
-    "sda_stage1_paper_frame": ZooEntry("SDA S1, paper frame", "stage1", "traj20", "paper_frame_stage1",
-                      "study_paper_frame", "+exp=traj20",
+    "sda_stage1_paper_frame": ZooEntry("SDA S1, paper frame", "stage1", "traj20",
+                      "results/study/eval_paper_frame_stage1", "study_paper_frame", "+exp=traj20",
                       {
                        0: "e8ae55d2f27b52f29c57dbb429d1c2e5f799bb54c6578219ac0a9927c5185a24",
                       }),
-    "baseline_hgps": ZooEntry("Baseline (GT hGPS)", "stage1", "baseline_hgps", "baseline_hgps",
+    "traj1_robot": ZooEntry("trajectory length N = 1 (1.024M frames)", "stage1", "traj1_robot",
+                      "results/tables/eval/traj1_robot_seed0_1024000", "table_traj", "+exp=traj1_robot",
+                      {0: "94f17017dccd254440606722be1ff51476fb8bf253f67440085dc02807cba83e"},
+                      runs="results/tables/runs"),
+    "baseline_hgps": ZooEntry("Baseline (GT hGPS)", "stage1", "baseline_hgps", "results/study/eval_baseline_hgps",
                       "study_hgps", "+exp=baseline_hgps",
                       {
                        0: "020396c998e7fba328b89fd2dab3a55160e33bc6262e8d610dff55cbc6ef2652",
@@ -130,7 +133,7 @@ def checkpoint(name: str, seed: int = 0) -> Path:
     item = entry(name)
     run = item.run(seed)
     if not run.is_dir():
-        raise FileNotFoundError(f"{run} is missing: the zoo's weights are in the repository's results/study/ "
+        raise FileNotFoundError(f"{run} is missing: the zoo's weights are in the repository's results/ "
                                 "(use SDA from a checkout)")
     path = resolve_checkpoint(run)
     digest = hashlib.sha256(path.read_bytes()).hexdigest()
@@ -160,7 +163,7 @@ def evaluate(name: str, seed: int = 0, episodes: int = 10, threads: int = 1, ove
 
 def table() -> str:
     """Every zoo policy and seed with the metrics of its committed evaluation (Markdown)."""
-    lines = ["| name | seed | agent | row of the study | " + " | ".join(METRICS) + " | trained by |",
+    lines = ["| name | seed | agent | row | " + " | ".join(METRICS) + " | trained by |",
              "|---|---|---|---|" + "---|" * len(METRICS) + "---|"]
     for name, item in ZOO.items():
         for seed in sorted(item.sha256):

@@ -15,7 +15,7 @@ def test_the_zoo_lists_every_committed_policy_with_its_metrics(capsys):
         for seed in item.sha256:
             means = item.metrics(seed)
             assert f"| `{name}` | {seed} | {item.agent} | {item.row} | {means['S']:.2f} | {means['SPS']:.2f} |" in out
-    assert sum(len(item.sha256) for item in zoo.ZOO.values()) == 22  # every finished run of the study
+    assert sum(len(item.sha256) for item in zoo.ZOO.values()) == 23  # every finished run of the study and tables
 
 
 def test_every_zoo_checkpoint_matches_its_sha256_and_bad_names_are_refused(tmp_path, monkeypatch):
@@ -38,7 +38,7 @@ def test_a_zoo_policy_replays_its_committed_test_episodes_exactly():
     follow steps) exactly; distances to 1e-4 relative: the committed CSVs were written on
     an AVX-512 CPU, and another CPU's float kernels round differently."""
     rows, _ = zoo.evaluate("baseline", seed=0, episodes=10)
-    evaluation = zoo.STUDY / "eval_baseline" / "episodes.csv"
+    evaluation = zoo.ROOT / zoo.ZOO["baseline"].evaluation / "episodes.csv"
     committed = [r for r in csv.DictReader(open(evaluation)) if r["run"].endswith("baseline_seed0")]
     for episode in range(5):
         ours = next(r for r in rows if int(r["episode_id"]) == episode)

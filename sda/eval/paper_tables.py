@@ -143,6 +143,8 @@ def row_status(row: Row, table: Table, base: Path) -> str:
         return "evaluated"
     if not row.run:
         return "missing (an evaluation of the study's)"
+    if not row.overrides and not (base / row.run).is_dir():
+        return "not started"
     frames = table.budget if row.overrides else newest_frames(base / row.run)  # evaluation only: the study's
     return f"training, {frames:,} of {table.budget:,} frames" if frames < table.budget else "trained, not evaluated"
 
@@ -153,9 +155,10 @@ def evaluate_row(row: Row, base: Path, python: str = sys.executable):
     run = base / row.run
     if not load_checkpoint(resolve_checkpoint(run)).get("finalized"):
         finalize(run)
-    subprocess.run([python, "-m", "sda.eval", f"agent={row.agent}", f"checkpoints=[{run}]", "+env=search",
+    # paths relative to the checkout, as the study's: the episodes' "run" column names the run
+    subprocess.run([python, "-m", "sda.eval", f"agent={row.agent}", f"checkpoints=[{row.run}]", "+env=search",
                     "env.split=test", f"episodes={EPISODES}", "num_envs=10", "progress=false",
-                    f"hydra.run.dir={base / row.evaluation}", *trained_sensors(run), *row.overrides],
+                    f"hydra.run.dir={row.evaluation}", *trained_sensors(run), *row.overrides],
                    cwd=base, check=True)
 
 

@@ -58,7 +58,7 @@ transforms:
   noise_seed: null
 agent: stage1
 checkpoints:
-- /work/main/results/tables/runs/traj1_robot_seed0
+- results/tables/runs/traj1_robot_seed0
 seeds:
 - 0
 episodes: 100

@@ -1,6 +1,6 @@
 hydra:
   run:
-    dir: /work/main/results/tables/eval/traj1_robot_seed0_1024000
+    dir: results/tables/eval/traj1_robot_seed0_1024000
   sweep:
     dir: multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}
     subdir: ${hydra.job.num}
@@ -102,11 +102,11 @@ hydra:
   output_subdir: .hydra
   overrides:
     hydra:
-    - hydra.run.dir=/work/main/results/tables/eval/traj1_robot_seed0_1024000
+    - hydra.run.dir=results/tables/eval/traj1_robot_seed0_1024000
     - hydra.mode=RUN
     task:
     - agent=stage1
-    - checkpoints=[/work/main/results/tables/runs/traj1_robot_seed0]
+    - checkpoints=[results/tables/runs/traj1_robot_seed0]
     - +env=search
     - env.split=test
     - episodes=100
@@ -120,7 +120,7 @@ hydra:
   job:
     name: evaluate
     chdir: null
-    override_dirname: +env=search,agent=stage1,checkpoints=[/work/main/results/tables/runs/traj1_robot_seed0],env.cameras=[arm],env.depth_height=24,env.depth_width=32,env.hfov_deg=90.0,env.max_depth=10.0,env.split=test,episodes=100,num_envs=10,progress=false
+    override_dirname: +env=search,agent=stage1,checkpoints=[results/tables/runs/traj1_robot_seed0],env.cameras=[arm],env.depth_height=24,env.depth_width=32,env.hfov_deg=90.0,env.max_depth=10.0,env.split=test,episodes=100,num_envs=10,progress=false
     id: ???
     num: ???
     config_name: evaluate

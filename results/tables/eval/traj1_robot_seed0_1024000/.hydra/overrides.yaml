@@ -1,5 +1,5 @@
 - agent=stage1
-- checkpoints=[/work/main/results/tables/runs/traj1_robot_seed0]
+- checkpoints=[results/tables/runs/traj1_robot_seed0]
 - +env=search
 - env.split=test
 - episodes=100
