@@ -1,5 +1,5 @@
 # @package _global_
-# The study of issue 11 (the paper's main comparison on the calibrated task env=search):
+# The study (the paper's main comparison on the calibrated task env=search):
 # stage 1 of the Baseline and Baseline + Proximity without privileged input and of SDA
 # (trajectory, N = 20, in the robot's frame: traj20_robot, a deviation in the README), three
 # training seeds each, 5.12M frames, into results/study/.

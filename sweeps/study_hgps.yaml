@@ -1,5 +1,5 @@
 # @package _global_
-# The study's optional row (issue 11: "Baseline with hGPS if budget allows"): the Baseline
+# The study's optional row: the Baseline
 # given the humanoid's GPS (privileged, the paper's Table 1 "Baseline, GT hGPS" row), three
 # training seeds, the same budget and task as sweeps/study.yaml, into results/study/.
 #   train:    python train.py -m +sweep=study_hgps resume=auto   (after the other rows)

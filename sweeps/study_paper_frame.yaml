@@ -1,5 +1,5 @@
 # @package _global_
-# The diagnosis row of the study (issue 11): SDA stage 1 with the paper's world-frame
+# The diagnosis row of the study: SDA stage 1 with the paper's world-frame
 # trajectory ("traj20"), one training seed, the same budget and task as sweeps/study.yaml,
 # into results/study/traj20_seed0. It shows whether the paper's input is used at all here.
 #   train:    python train.py -m +sweep=study_paper_frame resume=auto

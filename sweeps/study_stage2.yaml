@@ -1,6 +1,6 @@
 # @package _global_
-# Stage 2 of the study (issue 11): the adapter on each SDA stage-1 run of +sweep=study,
-# 1.024M frames each (the issue asks >= 1M), into results/study/traj20_robot_stage2_seedN.
+# Stage 2 of the study: the adapter on each SDA stage-1 run of +sweep=study,
+# 1.024M frames each, into results/study/traj20_robot_stage2_seedN.
 #   train:    python train.py -m +sweep=study_stage2 resume=auto   (after +sweep=study)
 #   evaluate: python -m sda.eval.study
 # Budget: 1.024M frames at 446 frames/s (2 threads, benchmarks/train_speed.py) ~40 min per run, longer in a

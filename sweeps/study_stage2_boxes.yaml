@@ -1,6 +1,6 @@
 # @package _global_
 # Stage 2 of the study, the DAgger-mix recipe (sweeps/study_stage2_dagger.yaml) with the
-# detector boxes in psi's history too (issue 11 diagnosis row, seeds 0-2). Why, measured with
+# detector boxes in psi's history too (a diagnosis row, seeds 0-2). Why, measured with
 # `python -m sda.eval.latent` on traj20_robot seed 0 (README, Results): the stage-1 z is a
 # linear code of where the humanoid is (held-out R^2 1.00), stage 2's z_hat is not (R^2
 # about 0), and on the steps the humanoid is followed (in view) the frozen stage-1

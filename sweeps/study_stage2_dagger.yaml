@@ -1,5 +1,5 @@
 # @package _global_
-# Stage 2 of the study with two changes to the paper's recipe (issue 11 diagnosis row, after
+# Stage 2 of the study with two changes to the paper's recipe (a diagnosis row, after
 # the main sweeps, on each traj20_robot seed): on
 # env=search the paper's stage 2 (sweeps/study_stage2.yaml) finds but never follows
 # (seed 0: S 0.44, F 0.01 against stage 1's 0.74 / 0.36), because

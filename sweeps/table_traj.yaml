@@ -5,7 +5,7 @@
 # are compared with is the study's traj20_robot_seed0 at the same budget (its evaluation
 # under results/study/budget/).
 #   train:    python train.py -m +sweep=table_traj resume=auto
-#   evaluate: python -m sda.eval.tables_paper evaluate    (then: python -m sda.eval.tables_paper write)
+#   evaluate: python -m sda.eval.paper_tables evaluate    (then: python -m sda.eval.paper_tables write)
 # Budget: 1.024M frames per run, ~20 min at ~900 frames/s (one thread on an AMD EPYC).
 total_frames: 1024000
 checkpoint_every: 102400

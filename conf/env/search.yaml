@@ -1,4 +1,4 @@
-# The calibrated task (issue 11): larger apartments with more rooms and far starts, so
+# The calibrated task (the study's): larger apartments with more rooms and far starts, so
 # that finding the humanoid takes search. Measured on 100 test episodes (README): random
 # policy S 0.17, heuristic expert S 1.00 with a median first encounter at step 222.5.
 # The default (env=train) keeps the smaller apartments the committed runs used.

@@ -18,7 +18,7 @@ Episodes are the run's own task (its env config, e.g. env=search) on ``--split``
 * ``position``: does the latent say where the humanoid is? The held-out R² of a linear
   (ridge) probe from the latent to the humanoid's offset from the robot in the robot's
   frame (metres, x forward, y left, from the simulator's hGPS) and to its distance,
-  over all steps and per behaviour, split by episode (issue 11's question: does z predict
+  over all steps and per behaviour, split by episode (the study's question: does z predict
   where the humanoid is relative to the robot?); ``observations``: the same probe on what
   stage 2's psi can read of each step, the perception features of the frozen stage-1
   CNN and the raw detector boxes (is the position in psi's input at all?).

@@ -20,7 +20,7 @@ from __future__ import annotations
 import argparse
 import subprocess
 import sys
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from sda.checkpoint import finalize, load_checkpoint, newest_frames, resolve_checkpoint
@@ -36,7 +36,7 @@ ALPHA = 0.05
 class Row:
     label: str
     evaluation: str  # its evaluation directory, relative to the checkout
-    paper: dict  # the paper's numbers (metric -> value)
+    paper: dict | None  # the paper's numbers (metric -> value); None: the paper has no such row
     run: str = ""  # the run directory to evaluate; "" for an evaluation the study made
     agent: str = "stage1"  # evaluate.py's agent
     overrides: tuple[str, ...] = ()  # evaluate.py overrides: what this row changes at evaluation
@@ -91,6 +91,17 @@ TABLES = {
         (TRAJ20,
          trained_row("Transformer", "traj20_robot_transformer", BUDGET, paper(0.85, 0.15, 0.27, 0.76, 0.12))),
         "the paper's appendix table 'Ablation on the type of encoder' (250M frames, Habitat 3.0)"),
+    "privileged": Table(
+        "Privileged information (stage 1)", BUDGET, "traj (GT)",
+        (trained_row("hGPS + traj (GT)", "hgps_traj_robot", BUDGET, paper(0.94, 0.58, 0.45, 0.64, 0.52)),
+         trained_row("hGPS (GT)", "baseline_hgps", BUDGET, paper(0.93, 0.62, 0.46, 0.64, 0.48)),
+         replace(TRAJ20, label="traj (GT)"),
+         trained_row("z from hGPS (hGPS_A's stage 1)", "hgps_latent", BUDGET, None),
+         trained_row("z from hGPS + traj (hGPS_A + traj_A's stage 1)", "hgps_traj_latent_robot", BUDGET, None)),
+        "the paper's Table 2 (250M frames, Habitat 3.0)",
+        ("", "The last two rows are the stage-1 policies of the paper's stage-2 rows hGPS_A (paper: S 0.70, "
+         "SPS 0.31, F 0.05, CR 0.70, ES 0.03) and hGPS_A + traj_A (S 0.57, SPS 0.21, F 0.05, CR 0.30, ES 0.02); "
+         "the paper gives no stage-1 numbers for them.")),
     "latent_rate": Table(
         "Latent update rate (SDA stage 2, evaluation only)", 5_120_000, "every step",
         (study_row("every step", "eval_sda_stage2", SDA_S2, SDA_S2_PAPER),
@@ -162,8 +173,8 @@ def evaluate_row(row: Row, base: Path, python: str = sys.executable):
                    cwd=base, check=True)
 
 
-def cell(ours: float, paper: float) -> str:
-    return f"{ours:.2f} ({paper:.2f})"
+def cell(ours: float | None, paper: float | None) -> str:
+    return ("–" if ours is None else f"{ours:.2f}") + ("" if paper is None else f" ({paper:.2f})")
 
 
 def verdict(paper_diff: float, ours_diff: float, p: float) -> str:
@@ -171,6 +182,19 @@ def verdict(paper_diff: float, ours_diff: float, p: float) -> str:
     if p >= ALPHA:
         return "not significant"
     return "the paper's direction" if (ours_diff > 0) == (paper_diff > 0) else "against the paper's direction"
+
+
+def paper_of(row: Row, metric: str) -> float | None:
+    return None if row.paper is None else row.paper[metric]
+
+
+def test_cell(paired: dict, row: Row, reference: Row, metric: str) -> str:
+    """Our paired difference and p; beside it the paper's difference and whether ours goes its way."""
+    ours = f"{paired['diff']:+.2f}"
+    if row.paper is None:
+        return f"{ours}, p {paired['p']:.2g}" + (": not significant" if paired["p"] >= ALPHA else "")
+    paper_diff = row.paper[metric] - reference.paper[metric]
+    return f"{ours} (paper {paper_diff:+.2f}), p {paired['p']:.2g}: {verdict(paper_diff, paired['diff'], paired['p'])}"
 
 
 def render(table: Table, base: Path) -> str:
@@ -184,18 +208,16 @@ def render(table: Table, base: Path) -> str:
     tests = []
     for row in table.rows:
         if not evaluated(row, base):
-            lines.append(f"| {row.label} | " + " | ".join(f"– ({row.paper[m]:.2f})" for m in METRICS) + " |")
+            lines.append(f"| {row.label} | " + " | ".join(cell(None, paper_of(row, m)) for m in METRICS) + " |")
             tests.append(f"| {row.label} | not run yet |" + " |" * (len(METRICS) - 1))
             continue
         episodes = episodes_of(row, base)
         means = {m: sum(e[m] for e in episodes.values()) / len(episodes) for m in METRICS}
-        lines.append(f"| {row.label} | " + " | ".join(cell(means[m], row.paper[m]) for m in METRICS) + " |")
+        lines.append(f"| {row.label} | " + " | ".join(cell(means[m], paper_of(row, m)) for m in METRICS) + " |")
         if row is reference or ref_episodes is None:
             continue
         paired = {r["metric"]: r for r in paired_rows(episodes, ref_episodes)}
-        tests.append(f"| {row.label} | " + " | ".join(
-            f"{paired[m]['diff']:+.2f} (paper {row.paper[m] - reference.paper[m]:+.2f}), p {paired[m]['p']:.2g}: "
-            f"{verdict(row.paper[m] - reference.paper[m], paired[m]['diff'], paired[m]['p'])}" for m in METRICS) + " |")
+        tests.append(f"| {row.label} | " + " | ".join(test_cell(paired[m], row, reference, m) for m in METRICS) + " |")
     lines += ["", f"Paired t-tests against {reference.label} over the same episodes (difference, the paper's "
               "difference, p; CR is better when lower):", "",
               "| row | " + " | ".join(METRICS) + " |", "|---|" + "---|" * len(METRICS), *tests]

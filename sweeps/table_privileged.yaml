@@ -1,0 +1,30 @@
+# @package _global_
+# The paper's privileged-information table (Table 2), stage 1, on the study's task by
+# itself: env=search, the study's batch shape and CNN, seed 0, 1.024M frames. Rows: hGPS
+# raw (baseline_hgps), hGPS + trajectory raw (hgps_traj_robot), and the two latents
+# stage 2 can adapt, hGPS_A (hgps_latent) and hGPS_A + traj_A (hgps_traj_latent_robot);
+# trajectories in the robot's frame. The trajectory row they are compared with is the
+# study's traj20_robot_seed0 at the same budget (its evaluation under results/study/budget/).
+#   train:    python train.py -m +sweep=table_privileged resume=auto
+#   evaluate: python -m sda.eval.paper_tables evaluate    (then: python -m sda.eval.paper_tables write)
+# Budget: 1.024M frames per run, ~20 min at ~900 frames/s (one thread on an AMD EPYC).
+total_frames: 1024000
+checkpoint_every: 102400
+algo:
+  num_envs: 32
+  rollout_steps: 64
+model:
+  cnn_channels: 8
+  cnn_precision: float32
+logger:
+  backends: [csv]
+  progress: false
+hydra:
+  sweep:
+    dir: results/tables/runs
+    subdir: ${exp_name}_seed${seed}
+  sweeper:
+    params:
+      env: search
+      +exp: baseline_hgps,hgps_traj_robot,hgps_latent,hgps_traj_latent_robot
+      seed: 0
