@@ -18,9 +18,11 @@ TINY = ["+exp=traj5", "env=easy", "logger=csv", "logger.progress=false", "algo.n
 TORCHRUN = [sys.executable, "-m", "torch.distributed.run", "--standalone", "--nproc_per_node=2", str(ROOT / "train.py")]
 
 
-def torchrun(run_dir, *overrides, env=None):
-    return subprocess.run([*TORCHRUN, *TINY, *overrides, f"hydra.run.dir={run_dir}"], capture_output=True, text=True,
-                          cwd=ROOT, timeout=600, env=env)
+def torchrun(run_dir, *overrides, wait=True):
+    cmd = [*TORCHRUN, *TINY, *overrides, f"hydra.run.dir={run_dir}"]
+    if not wait:
+        return subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    return subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=600)
 
 
 def curve(run_dir, name="train/loss_objective"):
@@ -28,27 +30,32 @@ def curve(run_dir, name="train/loss_objective"):
 
 
 def test_two_ranks_train_in_sync_and_resume_on_the_same_curve(tmp_path):
-    whole = torchrun(tmp_path / "whole", "total_frames=512")
-    assert whole.returncode == 0, whole.stderr[-3000:]
-    assert sorted(p.name for p in (tmp_path / "whole" / "checkpoints").iterdir()) == [
-        "ckpt_000000000384.pt", "ckpt_000000000512.pt"]  # frames of both ranks; rank 0 alone writes
-    assert not (tmp_path / "whole" / "rank1" / "checkpoints").exists()
-    assert [r.split(",")[0] for r in curve(tmp_path / "whole")] == ["128", "256", "384", "512"]
+    whole = torchrun(tmp_path / "whole", "total_frames=512", wait=False)  # beside the cut run: one thread a rank
     cut = torchrun(tmp_path / "cut", "total_frames=256")
     assert cut.returncode == 0, cut.stderr[-3000:]
     resumed = torchrun(tmp_path / "cut", "total_frames=512", "resume=true")
     assert resumed.returncode == 0, resumed.stderr[-3000:]
+    stderr = whole.communicate(timeout=600)[1]
+    assert whole.returncode == 0, stderr[-3000:]
+    assert sorted(p.name for p in (tmp_path / "whole" / "checkpoints").iterdir()) == [
+        "ckpt_000000000384.pt", "ckpt_000000000512.pt"]  # frames of both ranks; rank 0 alone writes
+    assert not (tmp_path / "whole" / "rank1" / "checkpoints").exists()
+    assert [r.split(",")[0] for r in curve(tmp_path / "whole")] == ["128", "256", "384", "512"]
     assert curve(tmp_path / "cut") == curve(tmp_path / "whole")
 
 
-def test_ranks_launched_with_different_configs_are_refused(tmp_path):
-    proc = torchrun(tmp_path, "total_frames=256", "seed=${oc.env:LOCAL_RANK}")
-    assert proc.returncode != 0 and "torchrun rank 1 has another config than rank 0" in proc.stderr
-
-
-def test_an_unreachable_rendezvous_stops_with_a_message(tmp_path):
+def test_ranks_with_different_configs_and_an_unreachable_rendezvous_are_refused(tmp_path):
+    """Both at once: the start-up dominates, and the lone rank waits 3 s for its peer."""
     env = dict(os.environ, WORLD_SIZE="2", RANK="0", LOCAL_RANK="0", MASTER_ADDR="127.0.0.1", MASTER_PORT="29577",
                SDA_RENDEZVOUS_TIMEOUT_S="3")
-    proc = subprocess.run([sys.executable, str(ROOT / "train.py"), *TINY, f"hydra.run.dir={tmp_path}"],
-                          capture_output=True, text=True, cwd=ROOT, timeout=300, env=env)
-    assert proc.returncode != 0 and "could not join the torchrun process group" in proc.stderr
+    procs = {
+        "torchrun rank 1 has another config than rank 0": subprocess.Popen(
+            [*TORCHRUN, *TINY, "total_frames=256", "seed=${oc.env:LOCAL_RANK}",
+             f"hydra.run.dir={tmp_path / 'configs'}"],
+            cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True),
+        "could not join the torchrun process group": subprocess.Popen(
+            [sys.executable, str(ROOT / "train.py"), *TINY, f"hydra.run.dir={tmp_path / 'alone'}"],
+            cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env)}
+    for message, proc in procs.items():
+        stderr = proc.communicate(timeout=300)[1]
+        assert proc.returncode != 0 and message in stderr, stderr[-3000:]

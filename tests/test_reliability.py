@@ -160,10 +160,12 @@ def test_evaluation_ids_and_periods_are_checked():
 
 
 # ------------------------------------------------------------------ threads
-def test_threads_default_to_the_cores_shared_by_the_jobs():
+def test_threads_default_to_the_cores_shared_by_the_jobs(monkeypatch):
     import os
 
+    from sda import config
     from sda.config import apply_threads
+    monkeypatch.setattr(config, "busy_cores", lambda: 0.0)  # as on an idle machine, whatever runs beside
     before = torch.get_num_threads()
     try:
         assert apply_threads(0, jobs=2) == torch.get_num_threads() == max((os.cpu_count() or 1) // 2, 1)

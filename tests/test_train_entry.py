@@ -2,6 +2,7 @@
 
 import csv
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -15,10 +16,13 @@ TINY = ["env=easy", "logger=csv", "logger.progress=false", "algo.num_envs=4", "a
         "algo.minibatches=2", "model.hidden_size=32", "model.cnn_channels=4", "model.perception_dim=32"]
 
 
-def run(script, *overrides, cwd, wait=True):
+def run(script, *overrides, cwd, wait=True, pipe=False):
+    """The script in a subprocess; ``wait=False`` starts it and returns the process, its
+    stderr a pipe to read with ``communicate`` when ``pipe``."""
     cmd = [sys.executable, str(ROOT / script), *overrides, f"hydra.run.dir={cwd}"]
     if not wait:
-        return subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        return subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL,
+                                stderr=subprocess.PIPE if pipe else subprocess.DEVNULL, text=True)
     return subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=600)
 
 
@@ -58,18 +62,6 @@ def test_entry_points_reject_bad_config(tmp_path):
 
 
 @pytest.mark.slow
-def test_train_writes_curves_and_checkpoints(tmp_path):
-    proc = run("train.py", "+exp=traj5", *TINY, "total_frames=128", "checkpoint_every=64", cwd=tmp_path)
-    assert proc.returncode == 0, proc.stderr
-    assert sorted(p.name for p in (tmp_path / "checkpoints").iterdir()) == [
-        "ckpt_000000000064.pt", "ckpt_000000000128.pt"]
-    assert [r.split(",")[0] for r in curve(tmp_path, "train/loss_objective")] == ["64", "128"]
-    again = run("train.py", "+exp=traj5", *TINY, "total_frames=128", "checkpoint_every=64", cwd=tmp_path)
-    assert again.returncode != 0 and "continue it with resume=true" in again.stderr
-    assert [r.split(",")[0] for r in curve(tmp_path, "train/loss_objective")] == ["64", "128"]  # untouched
-
-
-@pytest.mark.slow
 def test_killed_run_resumes_on_the_same_curve(tmp_path):
     args = ["+exp=traj5", *TINY, "total_frames=512", "checkpoint_every=128", "seed=3", "threads=1"]
     whole = tmp_path / "whole"
@@ -91,19 +83,26 @@ def test_killed_run_resumes_on_the_same_curve(tmp_path):
 
 
 @pytest.mark.slow
-def test_resume_auto_starts_fresh_then_continues_the_same_curve(tmp_path):
+def test_train_writes_curves_and_checkpoints_and_resume_auto_continues_the_same_curve(tmp_path):
     args = ["+exp=traj5", *TINY, "checkpoint_every=64", "seed=1", "threads=1"]
     whole = tmp_path / "whole"
     reference = run("train.py", *args, "total_frames=192", cwd=whole, wait=False)  # beside the others
     auto = tmp_path / "auto"
     first = run("train.py", *args, "total_frames=128", "resume=auto", cwd=auto)  # nothing there: a fresh start
     assert first.returncode == 0, first.stderr
-    again = run("train.py", *args, "total_frames=192", "resume=auto", cwd=auto)  # a checkpoint: continue it
-    assert again.returncode == 0, again.stderr
+    assert sorted(p.name for p in (auto / "checkpoints").iterdir()) == ["ckpt_000000000064.pt", "ckpt_000000000128.pt"]
+    assert [r.split(",")[0] for r in curve(auto, "train/loss_objective")] == ["64", "128"]
+    shutil.copytree(auto, tmp_path / "fresh")  # the same run, started fresh once more
+    procs = {"again": run("train.py", *args, "total_frames=192", "resume=auto", cwd=auto, wait=False, pipe=True),
+             "fresh": run("train.py", *args, "total_frames=128", cwd=tmp_path / "fresh", wait=False, pipe=True),
+             "bad": run("train.py", *args, "resume=maybe", cwd=tmp_path / "bad", wait=False, pipe=True)}
+    stderr = {name: proc.communicate(timeout=600)[1] for name, proc in procs.items()}
+    assert procs["again"].returncode == 0, stderr["again"]  # a checkpoint: continue it
+    assert procs["fresh"].returncode != 0 and "continue it with resume=true" in stderr["fresh"]
+    assert [r.split(",")[0] for r in curve(tmp_path / "fresh", "train/loss_objective")] == ["64", "128"]  # untouched
+    assert procs["bad"].returncode != 0 and "resume='maybe' is invalid: true, false or auto" in stderr["bad"]
     assert reference.wait(timeout=600) == 0
     assert curve(auto, "train/loss_objective") == curve(whole, "train/loss_objective")
-    bad = run("train.py", *args, "resume=maybe", cwd=tmp_path / "bad")
-    assert bad.returncode != 0 and "resume='maybe' is invalid: true, false or auto" in bad.stderr
 
 
 @pytest.mark.slow
@@ -166,26 +165,48 @@ def sweep(*overrides, sweep_dir, wait=True):
            f"hydra.sweep.dir={sweep_dir}", "hydra.sweep.subdir=seed${seed}"]
     if not wait:  # its stderr goes to a file beside the sweep: a pipe nobody reads could fill and block it
         Path(sweep_dir).parent.mkdir(parents=True, exist_ok=True)
-        with open(f"{sweep_dir}.stderr", "w") as stderr:
-            return subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=stderr, text=True)
+        with open(f"{sweep_dir}.stderr", "w") as stderr:  # its own process group, as a SLURM job step's
+            return subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=stderr, text=True,
+                                    start_new_session=True)
     return subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=900)
 
 
 @pytest.mark.slow
 def test_a_sweep_stopped_by_sigterm_and_started_again_finishes_every_job_on_the_uninterrupted_curves(tmp_path):
+    """With the basic launcher the job in progress checkpoints, the sweep stops with it and
+    exits 75; with joblib's (hydra/launcher=local) the signal goes to the process group, as
+    SLURM's and a terminal's do, and every job in progress checkpoints mid-segment."""
     from sda.train.segments import EXIT_INTERRUPTED
-    whole = sweep(sweep_dir=tmp_path / "whole", wait=False)  # beside the cut sweep: one thread each
+    whole = sweep(sweep_dir=tmp_path / "whole", wait=False)  # beside the cut sweeps: one thread each
     proc = sweep(sweep_dir=tmp_path / "cut", wait=False)
-    first = tmp_path / "cut" / "seed0" / "checkpoints"
+    parallel = sweep("hydra/launcher=joblib", "hydra.launcher.n_jobs=2", sweep_dir=tmp_path / "parallel", wait=False)
     deadline = time.time() + 300
-    while not list(first.glob("ckpt_*.pt")) and time.time() < deadline:  # job 0 is in its second segment
+    cut_first, parallel_both = False, False
+    while not (cut_first and parallel_both) and time.time() < deadline:  # each job past its first segment
+        if not cut_first and list((tmp_path / "cut" / "seed0" / "checkpoints").glob("ckpt_*.pt")):
+            proc.send_signal(signal.SIGTERM)
+            cut_first = True
+        if not parallel_both and all(list((tmp_path / "parallel" / f"seed{seed}" / "checkpoints").glob("ckpt_*.pt"))
+                                     for seed in (0, 1)):
+            os.killpg(parallel.pid, signal.SIGTERM)
+            parallel_both = True
         time.sleep(0.05)
-    proc.send_signal(signal.SIGTERM)
     assert proc.wait(timeout=300) == EXIT_INTERRUPTED, Path(f"{tmp_path / 'cut'}.stderr").read_text()[-3000:]
+    assert parallel.wait(timeout=300) != 0  # the launching process ends with the signal at once
     assert not (tmp_path / "cut" / "seed1" / "checkpoints").exists()  # the sweep stopped with job 0
-    again = sweep(sweep_dir=tmp_path / "cut")
-    assert again.returncode == 0, again.stderr
+    logs = [tmp_path / "parallel" / f"seed{seed}" / "train.log" for seed in (0, 1)]
+    stopped = "SIGTERM: stopped at a batch boundary"  # logged once the run directory is released
+    deadline = time.time() + 300
+    while not all(stopped in log.read_text() for log in logs) and time.time() < deadline:
+        time.sleep(0.1)  # each joblib worker goes on until it has written its stop checkpoint
+    assert all(stopped in log.read_text() for log in logs), [log.read_text()[-2000:] for log in logs]
+    again = {name: sweep(*extra, sweep_dir=tmp_path / name, wait=False) for name, extra in
+             {"cut": [], "parallel": ["hydra/launcher=joblib", "hydra.launcher.n_jobs=2"]}.items()}
+    for name, restarted in again.items():
+        assert restarted.wait(timeout=600) == 0, Path(f"{tmp_path / name}.stderr").read_text()[-3000:]
     assert whole.wait(timeout=600) == 0, Path(f"{tmp_path / 'whole'}.stderr").read_text()[-3000:]
-    for seed in (0, 1):
-        for name in ("train/loss_objective", "episode/return"):
-            assert curve(tmp_path / "cut" / f"seed{seed}", name) == curve(tmp_path / "whole" / f"seed{seed}", name)
+    for name in ("cut", "parallel"):
+        for seed in (0, 1):
+            for scalar in ("train/loss_objective", "episode/return"):
+                assert curve(tmp_path / name / f"seed{seed}", scalar) == curve(tmp_path / "whole" / f"seed{seed}",
+                                                                                scalar), (name, seed, scalar)

@@ -4,6 +4,9 @@ stage1_checkpoint: ''
 init_from: ''
 total_frames: 1024000
 checkpoint_every: 102400
+eval_every: 409600
+eval_episodes: 8
+eval_video_steps: 250
 snapshot_every: 0
 resume: auto
 seed: 0
