@@ -7,6 +7,8 @@ more) variants of the training settings and compare their logged curves by quart
         env.num_scenes=1 env.max_steps=64 env.start_hidden=false   # any train.py overrides after the flags
     python benchmarks/learning_curves.py --stage1 results/study/traj20_robot_seed0 --exp traj20_robot \
         --variants adapter_envs32,adapter_envs64 --frames 204800 env=search ...   # stage 2: the adapter
+    python benchmarks/learning_curves.py --variants ppo,habitat --heldout --frames 983040 --exp traj20_robot \
+        env=search     # held-out S and F by frames and by wall time
 
 Every run is ``train.py +exp=EXP logger=csv`` with the given frames and seed, one checkpoint
 per quarter; only the variant's overrides (VARIANTS) differ. Printed per variant: the mean
@@ -17,6 +19,12 @@ stage 2 on that stage-1 run, and the curves are the adapter's (held-out MSE and 
 z_hat at each checkpoint, training MSE); the test is on the last quarter's held-out MSE.
 A collector that lags the policy (``overlapped``) or bfloat16 arithmetic cannot give the
 same curve bit for bit; what matters is whether it learns as much per frame.
+
+With ``--heldout`` every run also evaluates its policy on ``--eval-episodes`` val episodes
+at each quarter (``eval_every``), and the comparison is on held-out S and F twice: at the
+same frames (the last evaluation) and at the same wall time (each run's last evaluation
+within the training time of the quickest run, counted from its ``time/frames_per_s`` log:
+the training loop's own time, without start-up or the evaluations).
 """
 
 from __future__ import annotations
@@ -55,6 +63,8 @@ VARIANTS = {
 }
 # with --stage1: the adapter's curves (held-out scores at each checkpoint, training loss)
 STAGE2_CURVES = {"held-out mse": "heldout/mse", "held-out cosine": "heldout/cosine", "train mse": "train/mse"}
+# with --heldout: the periodic evaluation on val episodes
+HELDOUT_CURVES = {"held-out S": "heldout/S", "held-out F": "heldout/F"}
 
 
 def quarter_means(run_dir: Path, name: str, frames: int) -> list[float]:
@@ -64,6 +74,56 @@ def quarter_means(run_dir: Path, name: str, frames: int) -> list[float]:
     for step, value in zip(*read_curve(run_dir, name)):
         quarters[min(int(step - 1) * QUARTERS // frames, QUARTERS - 1)].append(float(value))
     return [statistics.fmean(q) if q else float("nan") for q in quarters]
+
+
+def training_seconds(run_dir: Path) -> tuple[list[float], list[float]]:
+    """(frames, training seconds so far) after each logged batch: the sum of each batch's
+    frames over its logged frames/s."""
+    frames, rates = read_curve(run_dir, "time/frames_per_s")
+    elapsed, previous, total = [], 0.0, 0.0
+    for step, rate in zip(frames, rates):
+        total += (step - previous) / rate
+        previous = step
+        elapsed.append(total)
+    return [float(f) for f in frames], elapsed
+
+
+def heldout_within(run_dir: Path, name: str, seconds: float) -> float:
+    """The held-out metric of the run's last evaluation made within ``seconds`` of training
+    (NaN if none was)."""
+    frames, elapsed = training_seconds(run_dir)
+    last = float("nan")
+    for step, value in zip(*read_curve(run_dir, name)):
+        done = next((t for f, t in zip(frames, elapsed) if f >= step), float("inf"))
+        if done <= seconds:
+            last = float(value)
+    return last
+
+
+def welch_line(label: str, values: dict[str, list[float]], reference: str) -> str:
+    """Each variant's per-seed values, and its Welch test against the reference."""
+    parts = []
+    for variant, per_seed in values.items():
+        part = f"{variant} {statistics.fmean(per_seed):.3f} (seeds {' '.join(f'{v:.3g}' for v in per_seed)})"
+        if variant != reference and len(per_seed) > 1:
+            test = stats.ttest_ind(per_seed, values[reference], equal_var=False)
+            part += f", vs {reference} {statistics.fmean(per_seed) - statistics.fmean(values[reference]):+.3f}" \
+                    f" (Welch p {test.pvalue:.2f})"
+        parts.append(part)
+    return f"{label}: " + "; ".join(parts)
+
+
+def compare_heldout(out: Path, variants: list[str], seeds: list[int]):
+    """Held-out S and F at the same frames and at the same training wall time."""
+    runs = {v: [out / f"{v}_seed{s}" for s in seeds] for v in variants}
+    hours = {v: [training_seconds(r)[1][-1] / 3600 for r in rs] for v, rs in runs.items()}
+    print(welch_line("training hours", hours, variants[0]))
+    budget = min(min(h) for h in hours.values()) * 3600
+    for label, name in HELDOUT_CURVES.items():
+        at_end = {v: [float(read_curve(r, name)[1][-1]) for r in rs] for v, rs in runs.items()}
+        print(welch_line(f"{label} at the same frames", at_end, variants[0]))
+        in_time = {v: [heldout_within(r, name, budget) for r in rs] for v, rs in runs.items()}
+        print(welch_line(f"{label} within {budget / 3600:.2f} h of training", in_time, variants[0]))
 
 
 def train(variant: str, seed: int, frames: int, exp: str, run_dir: Path, threads: int, overrides: list[str]):
@@ -86,6 +146,9 @@ def main():
     parser.add_argument("--threads", type=int, default=0, help="torch threads per run (0: train.py's default)")
     parser.add_argument("--out", default="", help="keep the runs here (default: a temporary folder)")
     parser.add_argument("--stage1", default="", help="train stage 2 (the adapter) on this stage-1 run directory")
+    parser.add_argument("--heldout", action="store_true",
+                        help="evaluate at each quarter and compare held-out S and F by frames and by wall time")
+    parser.add_argument("--eval-episodes", type=int, default=32, help="val episodes per evaluation (--heldout)")
     parser.add_argument("overrides", nargs="*", help="more train.py overrides, the same for every run")
     args = parser.parse_args()
     seeds = [int(s) for s in args.seeds.split(",")]
@@ -97,6 +160,12 @@ def main():
         parser.error(f"--frames {args.frames}: use a multiple of 8,192 (4 quarters of whole 2,048-frame batches)")
     curves, judged = (STAGE2_CURVES, "held-out mse") if args.stage1 else (CURVES, "return")
     overrides = [*args.overrides, *(["stage=2", f"stage1_checkpoint={args.stage1}"] if args.stage1 else [])]
+    if args.heldout:
+        if args.stage1:
+            parser.error("--heldout is for stage 1: stage 2 logs its held-out scores at each checkpoint already")
+        curves = {**curves, **HELDOUT_CURVES}
+        overrides += [f"eval_every={args.frames // QUARTERS}", f"eval_episodes={args.eval_episodes}",
+                      "eval_video_steps=0"]
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(args.out or tmp)
         last: dict[str, list[float]] = {}
@@ -112,6 +181,8 @@ def main():
                 by_quarter = [statistics.fmean(values) for values in zip(*per_seed)]
                 print(f"{variant:16s} {label:20s} by quarter: {' '.join(f'{v:8.3f}' for v in by_quarter)}",
                       flush=True)
+        if args.heldout:
+            compare_heldout(out, variants, seeds)
     reference = variants[0]
     for variant in variants:
         line = f"last-quarter {judged}, {variant}: seeds {' '.join(f'{v:.4g}' for v in last[variant])}"

@@ -11,7 +11,7 @@ hydra:
     max_batch_size: null
     params:
       env: search
-      +exp: traj1_robot,traj5_robot,traj50_robot,traj20_robot_transformer
+      +exp: baseline_hgps,hgps_traj_robot,hgps_latent,hgps_traj_latent_robot
       seed: '0'
   help:
     app_name: sda-train
@@ -109,13 +109,13 @@ hydra:
     hydra:
     - hydra.mode=MULTIRUN
     task:
-    - +sweep=table_traj
+    - +sweep=table_privileged
     - resume=auto
     - threads=1
   job:
     name: train
     chdir: null
-    override_dirname: +sweep=table_traj,resume=auto,threads=1
+    override_dirname: +sweep=table_privileged,resume=auto,threads=1
     id: ???
     num: ???
     config_name: config
@@ -142,7 +142,7 @@ hydra:
       provider: schema
     output_dir: ???
     choices:
-      sweep: table_traj
+      sweep: table_privileged
       logger: offline
       algo: ppo
       model: sda
