@@ -41,6 +41,8 @@ class Row:
     agent: str = "stage1"  # evaluate.py's agent
     overrides: tuple[str, ...] = ()  # evaluate.py overrides: what this row changes at evaluation
     eval_run: str | None = None  # the run to read from an evaluation of several (the study's)
+    versus: str = ""  # the label of the row it is tested against ("": the table's reference)
+    frames: int = 0  # the frames its own run trains (0: the table's budget; a fine-tuning's are fewer)
 
 
 @dataclass(frozen=True)
@@ -53,9 +55,10 @@ class Table:
     notes: tuple[str, ...] = field(default_factory=tuple)
 
 
-def trained_row(label: str, exp: str, budget: int, paper: dict) -> Row:
+def trained_row(label: str, exp: str, budget: int, paper: dict | None, **settings) -> Row:
+    """A row trained for a table: seed 0 of ``results/tables/runs/EXP_seed0``."""
     name = f"{exp}_seed0"
-    return Row(label, f"results/tables/eval/{name}_{budget}", paper, run=f"results/tables/runs/{name}")
+    return Row(label, f"results/tables/eval/{name}_{budget}", paper, run=f"results/tables/runs/{name}", **settings)
 
 
 def study_row(label: str, folder: str, run: str, paper: dict) -> Row:
@@ -63,7 +66,7 @@ def study_row(label: str, folder: str, run: str, paper: dict) -> Row:
     return Row(label, f"results/study/{folder}", paper, eval_run=f"results/study/{run}")
 
 
-def evaluated_row(label: str, run: str, agent: str, overrides: tuple[str, ...], paper: dict) -> Row:
+def evaluated_row(label: str, run: str, agent: str, overrides: tuple[str, ...], paper: dict | None) -> Row:
     """A study run evaluated with other settings (evaluation only)."""
     name = run + "".join(f"_{o.split('=')[0].split('.')[-1]}{o.split('=')[1]}" for o in overrides)
     return Row(label, f"results/tables/eval/{name}", paper, run=f"results/study/{run}", agent=agent,
@@ -137,6 +140,52 @@ TABLES = {
 }
 
 
+NOISE_FRAMES = 1_024_000  # fine-tuning per noise type (the paper: 1M)
+# noise -> (the paper's Baseline, the paper's SDA); "all" is ours: the paper's nearest row is depth + box
+NOISE_PAPER = {"depth": (paper(0.70, 0.32, 0.26, 0.43, 0.20), paper(0.83, 0.42, 0.34, 0.30, 0.37)),
+               "bbox": (paper(0.73, 0.30, 0.24, 0.44, 0.15), paper(0.83, 0.41, 0.30, 0.28, 0.35)),
+               "actuators": (paper(0.71, 0.29, 0.24, 0.42, 0.31), paper(0.81, 0.41, 0.35, 0.42, 0.40)),
+               "all": (None, None)}
+BASELINE_PAPER = paper(0.76, 0.34, 0.29, 0.48, 0.40)
+
+
+def noise_rows(noise: str) -> tuple[Row, Row]:
+    """The Baseline (stage 1) and SDA (its adapter) fine-tuned with one noise type, evaluated with it."""
+    baseline, sda = NOISE_PAPER[noise]
+    evaluation = (f"+noise={noise}",)
+    return (trained_row(f"Baseline, {noise}", f"baseline_stage1_{noise}", 5_120_000, baseline,
+                        overrides=evaluation, frames=NOISE_FRAMES),
+            trained_row(f"SDA S2, {noise}", f"traj20_robot_stage2_{noise}", 5_120_000, sda, agent="stage2",
+                        overrides=evaluation, versus=f"Baseline, {noise}", frames=NOISE_FRAMES))
+
+
+TABLES["noise"] = Table(
+    "Noisy depth, boxes and actuators (fine-tuned 1.024M frames with the noise)", 5_120_000, "Baseline, none",
+    (study_row("Baseline, none", "eval_baseline", "baseline_seed0", BASELINE_PAPER),
+     study_row("SDA S2, none", "eval_sda_stage2", SDA_S2, SDA_S2_PAPER),
+     *(row for noise in NOISE_PAPER for row in noise_rows(noise))),
+    "the paper's table 'Ablation study with RedWood Noise on the Depth Camera, and Gaussian Noise on the "
+    "Bounding Box and Actuators' (Habitat 3.0)",
+    ("", "Each noisy row starts from the study's seed-0 run and trains 1.024M frames more with the noise "
+     "(`+sweep=table_noise_baseline`: the Baseline's policy; `+sweep=table_noise_sda`: SDA's adapter, its "
+     "policy frozen as stage 2 keeps it), then is evaluated with the same noise (`conf/noise/`). Each SDA row is "
+     "tested against the Baseline with the same noise, each other row against the Baseline without; `all` "
+     "is depth, box and actuator noise together, where the paper's nearest row is depth + box."))
+TABLES["orca"] = Table(
+    "ORCA humanoids (stage 1)", BUDGET, "SDA S1",
+    (Row("Baseline", "results/study/budget/baseline_seed0_1024000_stage1", None, versus="SDA S1"),
+     trained_row("Baseline + ORCA", "baseline_orca", BUDGET, None, overrides=("env.human_avoidance=orca",
+                 "env.waypoint_radius=0.2"), versus="Baseline"),
+     replace(TRAJ20, label="SDA S1", paper=paper(0.91, 0.45, 0.39, 0.57, 0.43)),
+     trained_row("SDA S1 + ORCA", "traj20_robot_orca", BUDGET, paper(0.90, 0.43, 0.38, 0.37, 0.48),
+                 overrides=("env.human_avoidance=orca", "env.waypoint_radius=0.2"), versus="SDA S1")),
+    "the paper's table 'Comparison of SDA performances on plain Habitat 3.0 versus the variant with ORCA' "
+    "(SDA S2, Habitat 3.0)",
+    ("", "Trained and evaluated with ORCA humanoids (`+sweep=table_orca`: `env.human_avoidance=orca`, "
+     "`env.waypoint_radius=0.2`, as `env=orca` on the study's task); each ORCA row is tested against the same "
+     "policy kind without ORCA. The paper's numbers are of SDA's stage 2."))
+
+
 def root() -> Path:
     return Path(__file__).resolve().parents[2]
 
@@ -154,10 +203,12 @@ def row_status(row: Row, table: Table, base: Path) -> str:
         return "evaluated"
     if not row.run:
         return "missing (an evaluation of the study's)"
-    if not row.overrides and not (base / row.run).is_dir():
+    if row.run.startswith("results/study/"):  # evaluation only: a finished run of the study's
+        return "trained, not evaluated"
+    if not (base / row.run).is_dir():
         return "not started"
-    frames = table.budget if row.overrides else newest_frames(base / row.run)  # evaluation only: the study's
-    return f"training, {frames:,} of {table.budget:,} frames" if frames < table.budget else "trained, not evaluated"
+    frames, budget = newest_frames(base / row.run), row.frames or table.budget
+    return f"training, {frames:,} of {budget:,} frames" if frames < budget else "trained, not evaluated"
 
 
 def evaluate_row(row: Row, base: Path, python: str = sys.executable):
@@ -191,20 +242,20 @@ def paper_of(row: Row, metric: str) -> float | None:
 def test_cell(paired: dict, row: Row, reference: Row, metric: str) -> str:
     """Our paired difference and p; beside it the paper's difference and whether ours goes its way."""
     ours = f"{paired['diff']:+.2f}"
-    if row.paper is None:
+    if row.paper is None or reference.paper is None:
         return f"{ours}, p {paired['p']:.2g}" + (": not significant" if paired["p"] >= ALPHA else "")
     paper_diff = row.paper[metric] - reference.paper[metric]
     return f"{ours} (paper {paper_diff:+.2f}), p {paired['p']:.2g}: {verdict(paper_diff, paired['diff'], paired['p'])}"
 
 
 def render(table: Table, base: Path) -> str:
-    reference = next(r for r in table.rows if r.label == table.reference)
+    by_label = {r.label: r for r in table.rows}
+    reference = by_label[table.reference]
     lines = [f"### {table.title}", "",
              f"Seed 0 of each row, {table.budget:,} frames of stage 1, `env=search`, SDA's trajectory in the robot's "
              f"frame; {EPISODES} test episodes, deterministic actions. Each cell: ours (the paper's, from "
              f"{table.paper_source}). Regenerate: `python -m sda.eval.paper_tables write`.", "",
              "| row | " + " | ".join(METRICS) + " |", "|---|" + "---|" * len(METRICS)]
-    ref_episodes = episodes_of(reference, base) if evaluated(reference, base) else None
     tests = []
     for row in table.rows:
         if not evaluated(row, base):
@@ -214,12 +265,14 @@ def render(table: Table, base: Path) -> str:
         episodes = episodes_of(row, base)
         means = {m: sum(e[m] for e in episodes.values()) / len(episodes) for m in METRICS}
         lines.append(f"| {row.label} | " + " | ".join(cell(means[m], paper_of(row, m)) for m in METRICS) + " |")
-        if row is reference or ref_episodes is None:
+        versus = by_label[row.versus or table.reference]
+        if row is versus or not evaluated(versus, base):
             continue
-        paired = {r["metric"]: r for r in paired_rows(episodes, ref_episodes)}
-        tests.append(f"| {row.label} | " + " | ".join(test_cell(paired[m], row, reference, m) for m in METRICS) + " |")
-    lines += ["", f"Paired t-tests against {reference.label} over the same episodes (difference, the paper's "
-              "difference, p; CR is better when lower):", "",
+        paired = {r["metric"]: r for r in paired_rows(episodes, episodes_of(versus, base))}
+        label = row.label if versus is reference else f"{row.label} vs {versus.label}"
+        tests.append(f"| {label} | " + " | ".join(test_cell(paired[m], row, versus, m) for m in METRICS) + " |")
+    lines += ["", f"Paired t-tests against {reference.label} (or the row named) over the same episodes "
+              "(difference, the paper's difference, p; CR is better when lower):", "",
               "| row | " + " | ".join(METRICS) + " |", "|---|" + "---|" * len(METRICS), *tests]
     return "\n".join([*lines, *table.notes, ""])
 

@@ -1,0 +1,32 @@
+# @package _global_
+# The paper's ORCA table, stage 1, on the study's task by itself: env=search with ORCA
+# humanoids (they avoid each other, the robot and the furniture; env.human_avoidance=orca
+# and env.waypoint_radius=0.2, as env=orca), the Baseline and SDA (traj20_robot), the
+# study's batch shape and CNN, seed 0, 1.024M frames. The rows without ORCA are the
+# study's runs at the same budget (results/study/budget/).
+#   train:    python train.py -m +sweep=table_orca resume=auto
+#   evaluate: python -m sda.eval.paper_tables evaluate --tables orca
+# Budget: 1.024M frames per run, ~20 min each at ~900 frames/s (one thread on an AMD EPYC).
+total_frames: 1024000
+checkpoint_every: 102400
+env:
+  human_avoidance: orca
+  waypoint_radius: 0.2
+algo:
+  num_envs: 32
+  rollout_steps: 64
+model:
+  cnn_channels: 8
+  cnn_precision: float32
+logger:
+  backends: [csv]
+  progress: false
+hydra:
+  sweep:
+    dir: results/tables/runs
+    subdir: ${exp_name}_orca_seed${seed}
+  sweeper:
+    params:
+      env: search
+      +exp: baseline,traj20_robot
+      seed: 0
