@@ -66,11 +66,12 @@ def study_row(label: str, folder: str, run: str, paper: dict) -> Row:
     return Row(label, f"results/study/{folder}", paper, eval_run=f"results/study/{run}")
 
 
-def evaluated_row(label: str, run: str, agent: str, overrides: tuple[str, ...], paper: dict | None) -> Row:
+def evaluated_row(label: str, run: str, agent: str, overrides: tuple[str, ...], paper: dict | None,
+                  **settings) -> Row:
     """A study run evaluated with other settings (evaluation only)."""
     name = run + "".join(f"_{o.split('=')[0].split('.')[-1]}{o.split('=')[1]}" for o in overrides)
     return Row(label, f"results/tables/eval/{name}", paper, run=f"results/study/{run}", agent=agent,
-               overrides=overrides)
+               overrides=overrides, **settings)
 
 
 def paper(s, sps, f, cr, es) -> dict:
@@ -129,14 +130,14 @@ TABLES = {
          evaluated_row("SDA S2, 2 humanoids", SDA_S2, "stage2", ("env.n_humans=2",),
                        paper(0.80, 0.41, 0.18, 0.68, 0.20)),
          evaluated_row("Baseline, 2 humanoids", "baseline_seed0", "stage1", ("env.n_humans=2",),
-                       paper(0.76, 0.36, 0.09, 0.80, 0.11)),
+                       paper(0.76, 0.36, 0.09, 0.80, 0.11), versus="Baseline, 1 humanoid"),
          evaluated_row("SDA S2, 3 humanoids", SDA_S2, "stage2", ("env.n_humans=3",),
                        paper(0.70, 0.38, 0.12, 0.78, 0.15)),
          evaluated_row("Baseline, 3 humanoids", "baseline_seed0", "stage1", ("env.n_humans=3",),
-                       paper(0.67, 0.36, 0.07, 0.83, 0.09))),
+                       paper(0.67, 0.36, 0.07, 0.83, 0.09), versus="Baseline, 1 humanoid")),
         "the paper's appendix table on multiple humans (Habitat 3.0)",
-        ("", "The target is humanoid 0; the others walk their own paths (`env.n_humans`). Each row is tested "
-         "against SDA S2 with one humanoid; the Baseline rows against each other are in the episodes files.")),
+        ("", "The target is humanoid 0; the others walk their own paths (`env.n_humans`). Each SDA row is tested "
+         "against SDA S2 with one humanoid, each Baseline row against the Baseline with one.")),
 }
 
 
