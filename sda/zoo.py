@@ -60,6 +60,14 @@ class ZooEntry:
         return seed_means(ROOT / self.evaluation)[str(self.run(seed).relative_to(ROOT))]
 
 
+def table_run(row: str, exp: str, sweep: str, sha256: str, frames: int = 1_024_000) -> ZooEntry:
+    """A stage-1 run trained for a paper table (sda.eval.paper_tables): seed 0 of
+    ``results/tables/runs/EXP_seed0``, evaluated under ``results/tables/eval/``."""
+    return ZooEntry(f"{row} ({frames:,} frames)", "stage1", exp,
+                    f"results/tables/eval/{exp}_seed0_{frames}", sweep, f"+exp={exp}", {0: sha256},
+                    runs="results/tables/runs")
+
+
 ZOO = {
     "baseline": ZooEntry("Baseline", "stage1", "baseline", "results/study/eval_baseline",
                       "study", "+exp=baseline",
@@ -108,10 +116,12 @@ ZOO = {
                       {
                        0: "e8ae55d2f27b52f29c57dbb429d1c2e5f799bb54c6578219ac0a9927c5185a24",
                       }),
-    "traj1_robot": ZooEntry("trajectory length N = 1 (1.024M frames)", "stage1", "traj1_robot",
-                      "results/tables/eval/traj1_robot_seed0_1024000", "table_traj", "+exp=traj1_robot",
-                      {0: "94f17017dccd254440606722be1ff51476fb8bf253f67440085dc02807cba83e"},
-                      runs="results/tables/runs"),
+    "traj1_robot": table_run("trajectory length N = 1", "traj1_robot", "table_traj",
+                             "94f17017dccd254440606722be1ff51476fb8bf253f67440085dc02807cba83e"),
+    "traj5_robot": table_run("trajectory length N = 5", "traj5_robot", "table_traj",
+                             "4f03162964bdf6a88be2dda7035425729079145cee9618bb8d231c0dbb5cdaef"),
+    "traj50_robot": table_run("trajectory length N = 50", "traj50_robot", "table_traj",
+                              "f6aa4c128b29a930e5a036c3d8445259efe37f6cdcdbea0d4d50d314cc4820d8"),
     "baseline_hgps": ZooEntry("Baseline (GT hGPS)", "stage1", "baseline_hgps", "results/study/eval_baseline_hgps",
                       "study_hgps", "+exp=baseline_hgps",
                       {

@@ -69,7 +69,16 @@ def test_paper_tables_put_ours_beside_the_paper_and_test_each_row_against_the_re
     by_label = {r.label: r for r in table.rows}
     hand_made_evaluation(tmp_path / by_label["20 (MLP)"].evaluation, [1, 1, 1, 1, 0, 1], [1, 0, 1, 0, 1, 0])
     hand_made_evaluation(tmp_path / by_label["1"].evaluation, [0, 0, 0, 0, 0, 0], [1, 0, 1, 0, 1, 0])
+    run = tmp_path / by_label["1"].run  # its run: 90 s from the log's first line to its last checkpoint
+    (run / "checkpoints").mkdir(parents=True)
+    (run / "checkpoints" / "ckpt_000001024000.pt").touch()
+    (run / "run_info.json").write_text('{"machine": "Some CPU, 2 cores", "threads": 1}')
+    (run / "train.log").write_text("[2026-01-01 10:00:00,000][x][INFO] - starting fresh\n"
+                                   "[2026-01-01 10:01:30,000][x][INFO] - checkpoint r/ckpt_000001024000.pt\n"
+                                   "[2026-01-01 10:05:00,000][x][INFO] - done\n")
     text = paper_tables.render(table, tmp_path)
+    assert "* 1: `results/tables/runs/traj1_robot_seed0`, 1,024,000 frames in 2 min on Some CPU, 2 cores, 1 thread(s)" \
+        in text
     assert "| 1 | 0.00 (0.55) | 0.50 (0.14) |" in text  # ours (the paper's)
     assert "| 20 (MLP) | 0.83 (0.92) |" in text
     assert "| 5 | – (0.62) |" in text and "| 5 | not run yet |" in text

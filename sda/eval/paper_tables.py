@@ -18,9 +18,11 @@ evaluation does not exist yet is listed as not run.
 from __future__ import annotations
 
 import argparse
+import json
 import subprocess
 import sys
 from dataclasses import dataclass, field, replace
+from datetime import datetime
 from pathlib import Path
 
 from sda.checkpoint import finalize, load_checkpoint, newest_frames, resolve_checkpoint
@@ -275,7 +277,27 @@ def render(table: Table, base: Path) -> str:
     lines += ["", f"Paired t-tests against {reference.label} (or the row named) over the same episodes "
               "(difference, the paper's difference, p; CR is better when lower):", "",
               "| row | " + " | ".join(METRICS) + " |", "|---|" + "---|" * len(METRICS), *tests]
+    trained = [row for row in table.rows if row.run.startswith("results/tables/runs/") and evaluated(row, base)]
+    if trained:
+        lines += ["", "Runs trained for this table (wall time from the log's first line to the last checkpoint, "
+                  "other jobs beside it included):", "",
+                  *(f"* {row.label}: `{row.run}`, {run_record(base / row.run)}" for row in trained)]
     return "\n".join([*lines, *table.notes, ""])
+
+
+def run_record(run: Path) -> str:
+    """Frames, wall time and machine of a table's run, from its own ``train.log`` and
+    ``run_info.json``: the wall time runs from the log's first line to its last checkpoint,
+    so pauses and other jobs beside it are in it."""
+    info = json.loads((run / "run_info.json").read_text())
+    lines = [line for line in (run / "train.log").read_text().splitlines() if line.startswith("[20")]
+    last = [line for line in lines if "checkpoint " in line and line.rstrip().endswith(".pt")][-1]
+    minutes = (stamp(last) - stamp(lines[0])).total_seconds() / 60
+    return f"{newest_frames(run):,} frames in {minutes:.0f} min on {info['machine']}, {info['threads']} thread(s)"
+
+
+def stamp(line: str) -> datetime:
+    return datetime.strptime(line[1:20], "%Y-%m-%d %H:%M:%S")
 
 
 def write(base: Path, out: Path | None = None) -> list[Path]:
