@@ -1,0 +1,6 @@
+- env=search
+- +exp=baseline_hgps
+- seed=0
+- +sweep=table_privileged
+- resume=auto
+- threads=1
