@@ -122,6 +122,8 @@ ZOO = {
                              "4f03162964bdf6a88be2dda7035425729079145cee9618bb8d231c0dbb5cdaef"),
     "traj50_robot": table_run("trajectory length N = 50", "traj50_robot", "table_traj",
                               "f6aa4c128b29a930e5a036c3d8445259efe37f6cdcdbea0d4d50d314cc4820d8"),
+    "traj20_robot_transformer": table_run("trajectory encoder: Transformer", "traj20_robot_transformer",
+                                          "table_traj", "77e60c845ff9b23bcca0de08a3c2dfb69a9cdaa7a49be2dbc6e2196654192011"),
     "privileged_hgps": table_run("privileged information: hGPS (GT)", "baseline_hgps", "table_privileged",
                                  "0b85873904b35fe58a4d1cd715abeb4e20afefadcccc0ad10f17e84e2dabbfb4"),
     "baseline_hgps": ZooEntry("Baseline (GT hGPS)", "stage1", "baseline_hgps", "results/study/eval_baseline_hgps",
