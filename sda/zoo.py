@@ -129,6 +129,12 @@ ZOO = {
     "privileged_hgps_traj": table_run("privileged information: hGPS + traj (GT)", "hgps_traj_robot",
                                       "table_privileged",
                                       "26a65643cb42e1162415ed9648615ce73037fb60dfb54327191a4ecbab9a868a"),
+    "privileged_hgps_latent": table_run("privileged information: z from hGPS", "hgps_latent",
+                                        "table_privileged",
+                                        "4a1c7a3860924e75a60703502eec72c31cc5a72eb5592b3d68af037e311c93ff"),
+    "privileged_hgps_traj_latent": table_run("privileged information: z from hGPS + traj", "hgps_traj_latent_robot",
+                                             "table_privileged",
+                                             "fc675f3bcea26abc5ca9a80d31343db1406414d11adb84ad95cf0e6652165562"),
     "baseline_hgps": ZooEntry("Baseline (GT hGPS)", "stage1", "baseline_hgps", "results/study/eval_baseline_hgps",
                       "study_hgps", "+exp=baseline_hgps",
                       {
