@@ -38,6 +38,7 @@ from pathlib import Path
 
 from scipy import stats
 
+from sda.eval.compute import training_seconds
 from sda.eval.plots import read_curve
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -74,18 +75,6 @@ def quarter_means(run_dir: Path, name: str, frames: int) -> list[float]:
     for step, value in zip(*read_curve(run_dir, name)):
         quarters[min(int(step - 1) * QUARTERS // frames, QUARTERS - 1)].append(float(value))
     return [statistics.fmean(q) if q else float("nan") for q in quarters]
-
-
-def training_seconds(run_dir: Path) -> tuple[list[float], list[float]]:
-    """(frames, training seconds so far) after each logged batch: the sum of each batch's
-    frames over its logged frames/s."""
-    frames, rates = read_curve(run_dir, "time/frames_per_s")
-    elapsed, previous, total = [], 0.0, 0.0
-    for step, rate in zip(frames, rates):
-        total += (step - previous) / rate
-        previous = step
-        elapsed.append(total)
-    return [float(f) for f in frames], elapsed
 
 
 def heldout_within(run_dir: Path, name: str, seconds: float) -> float:

@@ -55,16 +55,24 @@ def latency_ms(agent: str, run, steps: int = 2000) -> tuple[float, float]:
     return float(np.median(ms)), float(np.percentile(ms, 95))
 
 
+def training_seconds(folder: Path) -> tuple[np.ndarray, np.ndarray]:
+    """(frames, training seconds so far) after each logged batch of a run directory: the
+    running sum of each batch's frames over its logged ``time/frames_per_s`` (empty when
+    the run logged none)."""
+    curve = Path(folder) / "csv" / "scalars" / "time" / "frames_per_s.csv"
+    if not curve.is_file():
+        return np.zeros(0), np.zeros(0)
+    rows = np.loadtxt(curve, delimiter=",", ndmin=2)
+    steps = np.diff(np.concatenate([[0.0], rows[:, 0]]))
+    return rows[:, 0], np.cumsum(steps / rows[:, 1])
+
+
 def training_compute(run) -> dict:
     """Frames, training time and machine of the run behind a checkpoint (or run dir)."""
     checkpoint = resolve_checkpoint(run, "checkpoints")
     folder = checkpoint.parent.parent
-    curve = folder / "csv" / "scalars" / "time" / "frames_per_s.csv"
-    frames, seconds = 0, float("nan")
-    if curve.is_file():
-        rows = np.loadtxt(curve, delimiter=",", ndmin=2)
-        steps = np.diff(np.concatenate([[0.0], rows[:, 0]]))
-        frames, seconds = int(rows[-1, 0]), float((steps / rows[:, 1]).sum())
+    frames, elapsed = training_seconds(folder)
+    frames, seconds = (int(frames[-1]), float(elapsed[-1])) if len(frames) else (0, float("nan"))
     info = folder / "run_info.json"
     machine = json.loads(info.read_text()).get("machine", "?") if info.is_file() else "not recorded"
     return {"frames": frames, "train_hours": seconds / 3600, "machine": machine}
