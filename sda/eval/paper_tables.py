@@ -57,10 +57,13 @@ class Table:
     notes: tuple[str, ...] = field(default_factory=tuple)
 
 
+TABLE_RUNS = "results/tables/runs/"  # the runs trained for the tables; the study's are under results/study/
+
+
 def trained_row(label: str, exp: str, budget: int, paper: dict | None, **settings) -> Row:
     """A row trained for a table: seed 0 of ``results/tables/runs/EXP_seed0``."""
     name = f"{exp}_seed0"
-    return Row(label, f"results/tables/eval/{name}_{budget}", paper, run=f"results/tables/runs/{name}", **settings)
+    return Row(label, f"results/tables/eval/{name}_{budget}", paper, run=TABLE_RUNS + name, **settings)
 
 
 def study_row(label: str, folder: str, run: str, paper: dict) -> Row:
@@ -84,6 +87,26 @@ BUDGET = 1_024_000
 TRAJ20 = Row("20 (MLP)", "results/study/budget/traj20_robot_seed0_1024000_stage1", paper(0.92, 0.46, 0.44, 0.61, 0.50))
 SDA_S2 = "traj20_robot_stage2_seed0"
 SDA_S2_PAPER = paper(0.91, 0.45, 0.39, 0.57, 0.43)  # the paper's SDA S2, one humanoid at constant speed
+NOISE_FRAMES = 1_024_000  # fine-tuning per noise type (the paper: 1M)
+# noise -> (the paper's Baseline, the paper's SDA); "all" is ours: the paper's nearest row is depth + box
+NOISE_PAPER = {"depth": (paper(0.70, 0.32, 0.26, 0.43, 0.20), paper(0.83, 0.42, 0.34, 0.30, 0.37)),
+               "bbox": (paper(0.73, 0.30, 0.24, 0.44, 0.15), paper(0.83, 0.41, 0.30, 0.28, 0.35)),
+               "actuators": (paper(0.71, 0.29, 0.24, 0.42, 0.31), paper(0.81, 0.41, 0.35, 0.42, 0.40)),
+               "all": (None, None)}
+BASELINE_PAPER = paper(0.76, 0.34, 0.29, 0.48, 0.40)
+ORCA = ("env.human_avoidance=orca", "env.waypoint_radius=0.2")  # env=orca's settings, on the study's task
+
+
+def noise_rows(noise: str) -> tuple[Row, Row]:
+    """The Baseline (stage 1) and SDA (its adapter) fine-tuned with one noise type, evaluated with it."""
+    baseline, sda = NOISE_PAPER[noise]
+    evaluation = (f"+noise={noise}",)
+    return (trained_row(f"Baseline, {noise}", f"baseline_stage1_{noise}", 5_120_000, baseline,
+                        overrides=evaluation, frames=NOISE_FRAMES),
+            trained_row(f"SDA S2, {noise}", f"traj20_robot_stage2_{noise}", 5_120_000, sda, agent="stage2",
+                        overrides=evaluation, versus=f"Baseline, {noise}", frames=NOISE_FRAMES))
+
+
 TABLES = {
     "traj_length": Table(
         "Trajectory length N (stage 1)", BUDGET, TRAJ20.label,
@@ -128,7 +151,7 @@ TABLES = {
     "humans": Table(
         "1, 2 and 3 humanoids (evaluation only)", 5_120_000, "SDA S2, 1 humanoid",
         (study_row("SDA S2, 1 humanoid", "eval_sda_stage2", SDA_S2, SDA_S2_PAPER),
-         study_row("Baseline, 1 humanoid", "eval_baseline", "baseline_seed0", paper(0.76, 0.34, 0.29, 0.48, 0.40)),
+         study_row("Baseline, 1 humanoid", "eval_baseline", "baseline_seed0", BASELINE_PAPER),
          evaluated_row("SDA S2, 2 humanoids", SDA_S2, "stage2", ("env.n_humans=2",),
                        paper(0.80, 0.41, 0.18, 0.68, 0.20)),
          evaluated_row("Baseline, 2 humanoids", "baseline_seed0", "stage1", ("env.n_humans=2",),
@@ -140,53 +163,32 @@ TABLES = {
         "the paper's appendix table on multiple humans (Habitat 3.0)",
         ("", "The target is humanoid 0; the others walk their own paths (`env.n_humans`). Each SDA row is tested "
          "against SDA S2 with one humanoid, each Baseline row against the Baseline with one.")),
+    "noise": Table(
+        "Noisy depth, boxes and actuators (fine-tuned 1.024M frames with the noise)", 5_120_000, "Baseline, none",
+        (study_row("Baseline, none", "eval_baseline", "baseline_seed0", BASELINE_PAPER),
+         study_row("SDA S2, none", "eval_sda_stage2", SDA_S2, SDA_S2_PAPER),
+         *(row for noise in NOISE_PAPER for row in noise_rows(noise))),
+        "the paper's table 'Ablation study with RedWood Noise on the Depth Camera, and Gaussian Noise on the "
+        "Bounding Box and Actuators' (Habitat 3.0)",
+        ("", "Each noisy row starts from the study's seed-0 run and trains 1.024M frames more with the noise "
+         "(`+sweep=table_noise_baseline`: the Baseline's policy; `+sweep=table_noise_sda`: SDA's adapter, its "
+         "policy frozen as stage 2 keeps it), then is evaluated with the same noise (`conf/noise/`). Each SDA row is "
+         "tested against the Baseline with the same noise, each other row against the Baseline without; `all` "
+         "is depth, box and actuator noise together, where the paper's nearest row is depth + box.")),
+    "orca": Table(
+        "ORCA humanoids (stage 1)", BUDGET, "SDA S1",
+        (Row("Baseline", "results/study/budget/baseline_seed0_1024000_stage1", None, versus="SDA S1"),
+         trained_row("Baseline + ORCA", "baseline_orca", BUDGET, None, overrides=ORCA,
+                     versus="Baseline"),
+         replace(TRAJ20, label="SDA S1", paper=paper(0.91, 0.45, 0.39, 0.57, 0.43)),
+         trained_row("SDA S1 + ORCA", "traj20_robot_orca", BUDGET, paper(0.90, 0.43, 0.38, 0.37, 0.48),
+                     overrides=ORCA, versus="SDA S1")),
+        "the paper's table 'Comparison of SDA performances on plain Habitat 3.0 versus the variant with ORCA' "
+        "(SDA S2, Habitat 3.0)",
+        ("", "Trained and evaluated with ORCA humanoids (`+sweep=table_orca`: `env.human_avoidance=orca`, "
+         "`env.waypoint_radius=0.2`, as `env=orca` on the study's task); each ORCA row is tested against the same "
+         "policy kind without ORCA. The paper's numbers are of SDA's stage 2.")),
 }
-
-
-NOISE_FRAMES = 1_024_000  # fine-tuning per noise type (the paper: 1M)
-# noise -> (the paper's Baseline, the paper's SDA); "all" is ours: the paper's nearest row is depth + box
-NOISE_PAPER = {"depth": (paper(0.70, 0.32, 0.26, 0.43, 0.20), paper(0.83, 0.42, 0.34, 0.30, 0.37)),
-               "bbox": (paper(0.73, 0.30, 0.24, 0.44, 0.15), paper(0.83, 0.41, 0.30, 0.28, 0.35)),
-               "actuators": (paper(0.71, 0.29, 0.24, 0.42, 0.31), paper(0.81, 0.41, 0.35, 0.42, 0.40)),
-               "all": (None, None)}
-BASELINE_PAPER = paper(0.76, 0.34, 0.29, 0.48, 0.40)
-
-
-def noise_rows(noise: str) -> tuple[Row, Row]:
-    """The Baseline (stage 1) and SDA (its adapter) fine-tuned with one noise type, evaluated with it."""
-    baseline, sda = NOISE_PAPER[noise]
-    evaluation = (f"+noise={noise}",)
-    return (trained_row(f"Baseline, {noise}", f"baseline_stage1_{noise}", 5_120_000, baseline,
-                        overrides=evaluation, frames=NOISE_FRAMES),
-            trained_row(f"SDA S2, {noise}", f"traj20_robot_stage2_{noise}", 5_120_000, sda, agent="stage2",
-                        overrides=evaluation, versus=f"Baseline, {noise}", frames=NOISE_FRAMES))
-
-
-TABLES["noise"] = Table(
-    "Noisy depth, boxes and actuators (fine-tuned 1.024M frames with the noise)", 5_120_000, "Baseline, none",
-    (study_row("Baseline, none", "eval_baseline", "baseline_seed0", BASELINE_PAPER),
-     study_row("SDA S2, none", "eval_sda_stage2", SDA_S2, SDA_S2_PAPER),
-     *(row for noise in NOISE_PAPER for row in noise_rows(noise))),
-    "the paper's table 'Ablation study with RedWood Noise on the Depth Camera, and Gaussian Noise on the "
-    "Bounding Box and Actuators' (Habitat 3.0)",
-    ("", "Each noisy row starts from the study's seed-0 run and trains 1.024M frames more with the noise "
-     "(`+sweep=table_noise_baseline`: the Baseline's policy; `+sweep=table_noise_sda`: SDA's adapter, its "
-     "policy frozen as stage 2 keeps it), then is evaluated with the same noise (`conf/noise/`). Each SDA row is "
-     "tested against the Baseline with the same noise, each other row against the Baseline without; `all` "
-     "is depth, box and actuator noise together, where the paper's nearest row is depth + box."))
-TABLES["orca"] = Table(
-    "ORCA humanoids (stage 1)", BUDGET, "SDA S1",
-    (Row("Baseline", "results/study/budget/baseline_seed0_1024000_stage1", None, versus="SDA S1"),
-     trained_row("Baseline + ORCA", "baseline_orca", BUDGET, None, overrides=("env.human_avoidance=orca",
-                 "env.waypoint_radius=0.2"), versus="Baseline"),
-     replace(TRAJ20, label="SDA S1", paper=paper(0.91, 0.45, 0.39, 0.57, 0.43)),
-     trained_row("SDA S1 + ORCA", "traj20_robot_orca", BUDGET, paper(0.90, 0.43, 0.38, 0.37, 0.48),
-                 overrides=("env.human_avoidance=orca", "env.waypoint_radius=0.2"), versus="SDA S1")),
-    "the paper's table 'Comparison of SDA performances on plain Habitat 3.0 versus the variant with ORCA' "
-    "(SDA S2, Habitat 3.0)",
-    ("", "Trained and evaluated with ORCA humanoids (`+sweep=table_orca`: `env.human_avoidance=orca`, "
-     "`env.waypoint_radius=0.2`, as `env=orca` on the study's task); each ORCA row is tested against the same "
-     "policy kind without ORCA. The paper's numbers are of SDA's stage 2."))
 
 
 def root() -> Path:
@@ -206,7 +208,7 @@ def row_status(row: Row, table: Table, base: Path) -> str:
         return "evaluated"
     if not row.run:
         return "missing (an evaluation of the study's)"
-    if row.run.startswith("results/study/"):  # evaluation only: a finished run of the study's
+    if not row.run.startswith(TABLE_RUNS):  # evaluation only: a finished run of the study's
         return "trained, not evaluated"
     if not (base / row.run).is_dir():
         return "not started"
@@ -277,7 +279,7 @@ def render(table: Table, base: Path) -> str:
     lines += ["", f"Paired t-tests against {reference.label} (or the row named) over the same episodes "
               "(difference, the paper's difference, p; CR is better when lower):", "",
               "| row | " + " | ".join(METRICS) + " |", "|---|" + "---|" * len(METRICS), *tests]
-    trained = [row for row in table.rows if row.run.startswith("results/tables/runs/") and evaluated(row, base)]
+    trained = [row for row in table.rows if row.run.startswith(TABLE_RUNS) and evaluated(row, base)]
     if trained:
         lines += ["", "Runs trained for this table (wall time from the log's first line to the last checkpoint, "
                   "other jobs beside it included):", "",
