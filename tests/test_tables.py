@@ -97,3 +97,47 @@ def test_the_committed_paper_tables_are_what_the_command_writes(tmp_path):
     base = paper_tables.root()
     for path in paper_tables.write(base, tmp_path):
         assert path.read_text() == (base / "results" / "tables" / path.name).read_text(), path.name
+
+
+def test_the_budget_table_evaluates_snapshots_of_a_run_still_training(tmp_path, monkeypatch):
+    from sda.eval import paper_tables
+    table = paper_tables.TABLES["budget"]
+    by_label = {r.label: r for r in table.rows}
+    assert [r.label for r in table.rows[:2]] == ["Baseline, 1.024M", "SDA S1, 1.024M"]
+    assert by_label["SDA S1, 5.120M"].evaluation == "results/study/budget/traj20_robot_seed0_5120000_stage1"
+    later = by_label["SDA S1, 6.144M"]  # the study's run at 5.12M + the continuation's first snapshot
+    assert later.versus == "Baseline, 6.144M" and later.snapshot == 1_024_000
+    assert later.checkpoint == ("results/tables/runs/traj20_robot_budget_seed0/checkpoints/snapshots/"
+                                "ckpt_000001024000.pt")
+    assert by_label["SDA S1 with z = 0, 10.240M"].agent == "stage1_zero_z"
+    assert by_label["SDA S1 with z = 0, 10.240M"].versus == "SDA S1, 10.240M"
+    # the continuation has reached its first snapshot: that row can be evaluated, the next cannot yet
+    run = tmp_path / later.run
+    (run / "checkpoints" / "snapshots").mkdir(parents=True)
+    (run / "checkpoints" / "ckpt_000001024000.pt").touch()
+    assert paper_tables.row_status(later, table, tmp_path) == "trained, not evaluated"
+    assert paper_tables.row_status(by_label["SDA S1, 7.168M"], table, tmp_path) == \
+        "training, 1,024,000 of 2,048,000 frames"
+    # evaluating a snapshot loads that file and never finalizes the run (it is still training)
+    calls = []
+    monkeypatch.setattr(paper_tables, "finalize", lambda run: pytest.fail("finalized a run still training"))
+    monkeypatch.setattr(paper_tables, "trained_sensors", lambda path: calls.append(("sensors", path)) or [])
+    monkeypatch.setattr(paper_tables.subprocess, "run", lambda cmd, **kw: calls.append(cmd))
+    paper_tables.evaluate_row(later, tmp_path)
+    assert calls[0] == ("sensors", tmp_path / later.checkpoint)
+    assert f"checkpoints=[{later.checkpoint}]" in calls[1] and f"hydra.run.dir={later.evaluation}" in calls[1]
+    # a run evaluated at two snapshots is listed once among the runs trained for the table
+    for label in ("SDA S1, 6.144M", "SDA S1, 7.168M", "Baseline, 6.144M"):
+        hand_made_evaluation(tmp_path / by_label[label].evaluation, [1, 0, 1], [0, 0, 1])
+    (run / "run_info.json").write_text('{"machine": "Some CPU, 2 cores", "threads": 1}')
+    (run / "train.log").write_text("[2026-01-01 10:00:00,000][x][INFO] - starting fresh\n"
+                                   "[2026-01-01 10:10:00,000][x][INFO] - checkpoint r/ckpt_000002048000.pt\n")
+    (run / "checkpoints" / "ckpt_000002048000.pt").touch()
+    baseline = tmp_path / by_label["Baseline, 6.144M"].run
+    baseline.mkdir(parents=True)
+    (baseline / "run_info.json").write_text((run / "run_info.json").read_text())
+    (baseline / "train.log").write_text((run / "train.log").read_text())
+    text = paper_tables.render(table, tmp_path)
+    assert text.count("`results/tables/runs/traj20_robot_budget_seed0`") == 1
+    assert "| SDA S1, 6.144M vs Baseline, 6.144M | +0.00, p 1: not significant |" in text
+    assert "stage 1 for the frames its label gives" in text

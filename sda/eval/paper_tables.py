@@ -25,7 +25,7 @@ from dataclasses import dataclass, field, replace
 from datetime import datetime
 from pathlib import Path
 
-from sda.checkpoint import finalize, load_checkpoint, newest_frames, resolve_checkpoint
+from sda.checkpoint import PREFIX, finalize, load_checkpoint, newest_frames, resolve_checkpoint
 from sda.eval.paired import paired_rows, read_episodes
 from sda.models.loading import trained_sensors
 
@@ -45,12 +45,18 @@ class Row:
     eval_run: str | None = None  # the run to read from an evaluation of several (the study's)
     versus: str = ""  # the label of the row it is tested against ("": the table's reference)
     frames: int = 0  # the frames its own run trains (0: the table's budget; a fine-tuning's are fewer)
+    snapshot: int = 0  # evaluate the run's weights-only snapshot at these frames (0: its newest checkpoint)
+
+    @property
+    def checkpoint(self) -> str:
+        """What ``evaluate.py`` loads: the run directory, or one of its snapshots."""
+        return f"{self.run}/checkpoints/snapshots/{PREFIX}{self.snapshot:012d}.pt" if self.snapshot else self.run
 
 
 @dataclass(frozen=True)
 class Table:
     title: str
-    budget: int  # frames every row was trained for
+    budget: int  # frames every row was trained for (0: each row's label says)
     reference: str  # the label of the row every other row is tested against
     rows: tuple[Row, ...]
     paper_source: str
@@ -105,6 +111,33 @@ def noise_rows(noise: str) -> tuple[Row, Row]:
                         overrides=evaluation, frames=NOISE_FRAMES),
             trained_row(f"SDA S2, {noise}", f"traj20_robot_stage2_{noise}", 5_120_000, sda, agent="stage2",
                         overrides=evaluation, versus=f"Baseline, {noise}", frames=NOISE_FRAMES))
+
+
+STUDY_FRAMES = 5_120_000  # the study's budget; its runs kept a snapshot every SNAPSHOT frames
+SNAPSHOT = 1_024_000
+BUDGET_RUNS = {"Baseline": "baseline", "SDA S1": "traj20_robot"}  # label -> the study's exp
+
+
+def budget_rows(until: int = 2 * STUDY_FRAMES) -> tuple[Row, ...]:
+    """The study's budget table extended: the Baseline and SDA S1 at every snapshot, the
+    study's evaluations up to its budget, then the continuation's (``+sweep=table_budget``).
+    SDA is tested against the Baseline at the same frames, the Baseline against itself at
+    the study's budget (does it learn to follow later?), and SDA at the end against z = 0."""
+    rows = []
+    for frames in range(SNAPSHOT, until + 1, SNAPSHOT):
+        for label, exp in BUDGET_RUNS.items():
+            name = f"{label}, {frames / 1e6:.3f}M"
+            versus = f"Baseline, {frames / 1e6:.3f}M" if label != "Baseline" else ""
+            if frames <= STUDY_FRAMES:
+                rows.append(Row(name, f"results/study/budget/{exp}_seed0_{frames}_stage1", None, versus=versus))
+            else:
+                rows.append(Row(name, f"results/tables/eval/{exp}_budget_seed0_{frames}", None,
+                                run=f"{TABLE_RUNS}{exp}_budget_seed0", versus=versus, frames=until - STUDY_FRAMES,
+                                snapshot=frames - STUDY_FRAMES))
+    final = rows[-1]
+    rows.append(replace(final, label=f"SDA S1 with z = 0, {until / 1e6:.3f}M", agent="stage1_zero_z",
+                        evaluation=final.evaluation + "_zero_z", versus=final.label))
+    return tuple(rows)
 
 
 TABLES = {
@@ -188,6 +221,14 @@ TABLES = {
         ("", "Trained and evaluated with ORCA humanoids (`+sweep=table_orca`: `env.human_avoidance=orca`, "
          "`env.waypoint_radius=0.2`, as `env=orca` on the study's task); each ORCA row is tested against the same "
          "policy kind without ORCA. The paper's numbers are of SDA's stage 2.")),
+    "budget": Table(
+        "Training budget to 10.24M frames (stage 1)", 0, f"Baseline, {STUDY_FRAMES / 1e6:.3f}M",
+        budget_rows(),
+        "the paper has no such table: it trains 250M frames per run",
+        ("", "Up to 5.12M frames the study's runs (`results/study/budget/`); beyond, the same runs continued "
+         "5.12M frames more (`+sweep=table_budget`: their final weights, a fresh Adam optimiser at the same "
+         "constant learning rate), evaluated at each weights-only snapshot. One training seed: a diagnosis of "
+         "the trend, not a claim about the methods.")),
 }
 
 
@@ -212,7 +253,7 @@ def row_status(row: Row, table: Table, base: Path) -> str:
         return "trained, not evaluated"
     if not (base / row.run).is_dir():
         return "not started"
-    frames, budget = newest_frames(base / row.run), row.frames or table.budget
+    frames, budget = newest_frames(base / row.run), row.snapshot or row.frames or table.budget
     return f"training, {frames:,} of {budget:,} frames" if frames < budget else "trained, not evaluated"
 
 
@@ -220,12 +261,12 @@ def evaluate_row(row: Row, base: Path, python: str = sys.executable):
     """Finalize a finished run (weights only; the study's are already) and evaluate it on
     the study's test episodes with the row's settings."""
     run = base / row.run
-    if not load_checkpoint(resolve_checkpoint(run)).get("finalized"):
-        finalize(run)
+    if not row.snapshot and not load_checkpoint(resolve_checkpoint(run)).get("finalized"):
+        finalize(run)  # a snapshot is weights only already, and its run may still be training
     # paths relative to the checkout, as the study's: the episodes' "run" column names the run
-    subprocess.run([python, "-m", "sda.eval", f"agent={row.agent}", f"checkpoints=[{row.run}]", "+env=search",
-                    "env.split=test", f"episodes={EPISODES}", "num_envs=10", "progress=false",
-                    f"hydra.run.dir={row.evaluation}", *trained_sensors(run), *row.overrides],
+    subprocess.run([python, "-m", "sda.eval", f"agent={row.agent}", f"checkpoints=[{row.checkpoint}]",
+                    "+env=search", "env.split=test", f"episodes={EPISODES}", "num_envs=10", "progress=false",
+                    f"hydra.run.dir={row.evaluation}", *trained_sensors(base / row.checkpoint), *row.overrides],
                    cwd=base, check=True)
 
 
@@ -253,13 +294,23 @@ def test_cell(paired: dict, row: Row, reference: Row, metric: str) -> str:
     return f"{ours} (paper {paper_diff:+.2f}), p {paired['p']:.2g}: {verdict(paper_diff, paired['diff'], paired['p'])}"
 
 
+def budget_words(table: Table) -> str:
+    return f"{table.budget:,} frames of stage 1" if table.budget else "stage 1 for the frames its label gives"
+
+
+def paper_words(table: Table) -> str:
+    if any(row.paper for row in table.rows):
+        return f"Each cell: ours (the paper's, from {table.paper_source})."
+    return f"Ours only ({table.paper_source})."
+
+
 def render(table: Table, base: Path) -> str:
     by_label = {r.label: r for r in table.rows}
     reference = by_label[table.reference]
     lines = [f"### {table.title}", "",
-             f"Seed 0 of each row, {table.budget:,} frames of stage 1, `env=search`, SDA's trajectory in the robot's "
-             f"frame; {EPISODES} test episodes, deterministic actions. Each cell: ours (the paper's, from "
-             f"{table.paper_source}). Regenerate: `python -m sda.eval.paper_tables write`.", "",
+             f"Seed 0 of each row, {budget_words(table)}, `env=search`, SDA's trajectory in the robot's "
+             f"frame; {EPISODES} test episodes, deterministic actions. {paper_words(table)} "
+             "Regenerate: `python -m sda.eval.paper_tables write`.", "",
              "| row | " + " | ".join(METRICS) + " |", "|---|" + "---|" * len(METRICS)]
     tests = []
     for row in table.rows:
@@ -279,11 +330,14 @@ def render(table: Table, base: Path) -> str:
     lines += ["", f"Paired t-tests against {reference.label} (or the row named) over the same episodes "
               "(difference, the paper's difference, p; CR is better when lower):", "",
               "| row | " + " | ".join(METRICS) + " |", "|---|" + "---|" * len(METRICS), *tests]
-    trained = [row for row in table.rows if row.run.startswith(TABLE_RUNS) and evaluated(row, base)]
+    trained = {}  # run -> the first row evaluating it (a run evaluated at several snapshots is listed once)
+    for row in table.rows:
+        if row.run.startswith(TABLE_RUNS) and evaluated(row, base):
+            trained.setdefault(row.run, row.label)
     if trained:
         lines += ["", "Runs trained for this table (wall time from the log's first line to the last checkpoint, "
                   "other jobs beside it included):", "",
-                  *(f"* {row.label}: `{row.run}`, {run_record(base / row.run)}" for row in trained)]
+                  *(f"* {label}: `{run}`, {run_record(base / run)}" for run, label in trained.items())]
     return "\n".join([*lines, *table.notes, ""])
 
 
