@@ -141,3 +141,24 @@ def test_the_budget_table_evaluates_snapshots_of_a_run_still_training(tmp_path, 
     assert text.count("`results/tables/runs/traj20_robot_budget_seed0`") == 1
     assert "| SDA S1, 6.144M vs Baseline, 6.144M | +0.00, p 1: not significant |" in text
     assert "stage 1 for the frames its label gives" in text
+
+
+def test_the_scene_table_evaluates_in_the_training_apartments_and_on_the_test_split(tmp_path, monkeypatch):
+    from sda.eval import paper_tables
+    table = paper_tables.TABLES["scenes"]
+    by_label = {r.label: r for r in table.rows}
+    seen = by_label["z = 0, 20 apartments, in them"]
+    assert seen.run == "results/tables/runs/traj20_scenes20_seed0" and seen.agent == "stage1_zero_z"
+    assert seen.versus == "SDA S1 (world frame), 20 apartments, in them"
+    assert seen.evaluation.endswith("_5120000_seen_zero_z")
+    test = by_label["Baseline, 20 apartments, test split"]
+    assert test.overrides == () and test.evaluation.endswith("baseline_scenes20_seed0_5120000_test")
+    # "in them": the evaluation's split and scene count come after the default test split, so they win
+    calls = []
+    monkeypatch.setattr(paper_tables, "load_checkpoint", lambda path: {"finalized": True})
+    monkeypatch.setattr(paper_tables, "trained_sensors", lambda path: [])
+    monkeypatch.setattr(paper_tables.subprocess, "run", lambda cmd, **kw: calls.append(cmd))
+    paper_tables.evaluate_row(seen, tmp_path)
+    command = calls[0]
+    assert command.index("env.split=test") < command.index("env.split=train")
+    assert command[-2:] == ["env.split=train", "env.num_scenes=20"] and "agent=stage1_zero_z" in command

@@ -61,6 +61,8 @@ class Table:
     rows: tuple[Row, ...]
     paper_source: str
     notes: tuple[str, ...] = field(default_factory=tuple)
+    setup: str = (f"`env=search`, SDA's trajectory in the robot's frame; {EPISODES} test episodes, "
+                  "deterministic actions")  # the task, trajectory frame and episodes every row shares
 
 
 TABLE_RUNS = "results/tables/runs/"  # the runs trained for the tables; the study's are under results/study/
@@ -137,6 +139,26 @@ def budget_rows(until: int = 2 * STUDY_FRAMES) -> tuple[Row, ...]:
     final = rows[-1]
     rows.append(replace(final, label=f"SDA S1 with z = 0, {until / 1e6:.3f}M", agent="stage1_zero_z",
                         evaluation=final.evaluation + "_zero_z", versus=final.label))
+    return tuple(rows)
+
+
+SCENES = 20  # training apartments of the scene-repetition runs (+sweep=table_scenes)
+IN_THEM = ("env.split=train", f"env.num_scenes={SCENES}")  # new episodes in those apartments
+
+
+def scene_rows(where: str, overrides: tuple[str, ...]) -> tuple[Row, ...]:
+    """The world-frame SDA S1 trained on SCENES apartments, with z and with z = 0, and the
+    Baseline trained on the same apartments, evaluated ``where``."""
+    sda = f"SDA S1 (world frame), {SCENES} apartments, {where}"
+    suffix = "seen" if overrides else "test"
+    rows = []
+    for label, exp, agent, versus in ((sda, "traj20", "stage1", ""),
+                                      (f"z = 0, {SCENES} apartments, {where}", "traj20", "stage1_zero_z", sda),
+                                      (f"Baseline, {SCENES} apartments, {where}", "baseline", "stage1", sda)):
+        name = f"{exp}_scenes{SCENES}_seed0"
+        zero = "_zero_z" if agent.endswith("zero_z") else ""
+        rows.append(Row(label, f"results/tables/eval/{name}_{STUDY_FRAMES}_{suffix}{zero}", None, run=TABLE_RUNS + name,
+                        agent=agent, overrides=overrides, versus=versus))
     return tuple(rows)
 
 
@@ -229,6 +251,22 @@ TABLES = {
          "5.12M frames more (`+sweep=table_budget`: their final weights, a fresh Adam optimiser at the same "
          "constant learning rate), evaluated at each weights-only snapshot. One training seed: a diagnosis of "
          "the trend, not a claim about the methods.")),
+    "scenes": Table(
+        "Scene repetition: the world-frame trajectory on 20 training apartments (stage 1)", STUDY_FRAMES,
+        f"SDA S1 (world frame), {SCENES} apartments, in them",
+        (*scene_rows("in them", IN_THEM), *scene_rows("test split", ()),
+         study_row("SDA S1 (world frame), 1,000 apartments, test split", "eval_paper_frame_stage1", "traj20_seed0",
+                   None),
+         replace(study_row("z = 0, 1,000 apartments, test split", "eval_paper_frame_zero_z", "traj20_seed0", None),
+                 versus="SDA S1 (world frame), 1,000 apartments, test split")),
+        "the paper has no such table; it trains on HSSD's 211 scenes",
+        ("", f"`+sweep=table_scenes`: the paper-frame SDA (`traj20`, the trajectory in world coordinates) and "
+         f"the Baseline trained on the first {SCENES} training apartments of `env=search` "
+         f"(`env.num_scenes={SCENES}`); \"in them\": 100 new episodes in those apartments "
+         f"(`{' '.join(IN_THEM)}`); the 1,000-apartment rows are the study's `traj20_seed0`. z = 0 is the same "
+         "policy with its latent zeroed: a policy that uses z does worse without it."),
+        f"`env=search`, SDA's trajectory in world coordinates (the paper's frame); {EPISODES} episodes per row, "
+        "where its label says, deterministic actions"),
 }
 
 
@@ -308,8 +346,7 @@ def render(table: Table, base: Path) -> str:
     by_label = {r.label: r for r in table.rows}
     reference = by_label[table.reference]
     lines = [f"### {table.title}", "",
-             f"Seed 0 of each row, {budget_words(table)}, `env=search`, SDA's trajectory in the robot's "
-             f"frame; {EPISODES} test episodes, deterministic actions. {paper_words(table)} "
+             f"Seed 0 of each row, {budget_words(table)}, {table.setup}. {paper_words(table)} "
              "Regenerate: `python -m sda.eval.paper_tables write`.", "",
              "| row | " + " | ".join(METRICS) + " |", "|---|" + "---|" * len(METRICS)]
     tests = []
@@ -327,8 +364,9 @@ def render(table: Table, base: Path) -> str:
         paired = {r["metric"]: r for r in paired_rows(episodes, episodes_of(versus, base))}
         label = row.label if versus is reference else f"{row.label} vs {versus.label}"
         tests.append(f"| {label} | " + " | ".join(test_cell(paired[m], row, versus, m) for m in METRICS) + " |")
+    differences = "difference, the paper's difference, p" if any(r.paper for r in table.rows) else "difference, p"
     lines += ["", f"Paired t-tests against {reference.label} (or the row named) over the same episodes "
-              "(difference, the paper's difference, p; CR is better when lower):", "",
+              f"({differences}; CR is better when lower):", "",
               "| row | " + " | ".join(METRICS) + " |", "|---|" + "---|" * len(METRICS), *tests]
     trained = {}  # run -> the first row evaluating it (a run evaluated at several snapshots is listed once)
     for row in table.rows:
