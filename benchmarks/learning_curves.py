@@ -8,7 +8,7 @@ more) variants of the training settings and compare their logged curves by quart
     python benchmarks/learning_curves.py --stage1 results/study/traj20_robot_seed0 --exp traj20_robot \
         --variants adapter_envs32,adapter_envs64 --frames 204800 env=search ...   # stage 2: the adapter
     python benchmarks/learning_curves.py --variants ppo,habitat --heldout --frames 983040 --exp traj20_robot \
-        env=search     # held-out S and F by frames and by wall time
+        --jobs 2 --threads 1 env=search  # held-out S and F by frames and by wall time, each seed's pair side by side
 
 Every run is ``train.py +exp=EXP logger=csv`` with the given frames and seed, one checkpoint
 per quarter; only the variant's overrides (VARIANTS) differ. Printed per variant: the mean
@@ -57,6 +57,7 @@ VARIANTS = {
     # the project's PPO settings against Habitat 3.0's social-nav PPO (conf/algo/habitat.yaml)
     "ppo": ["algo=ppo"],
     "habitat": ["algo=habitat"],
+    "habitat_network": ["algo=habitat", "model=habitat"],  # and its network (ResNet-18, 2-layer LSTM of 512)
     # stage 2 (with --stage1): the adapter's collection batch, before (32 sub-envs, each
     # sample replayed 4 times by 8 updates of 512) and after (64 sub-envs, replayed twice)
     "adapter_envs32": ["stage2.num_envs=32", "stage2.updates_per_batch=8"],
@@ -115,14 +116,27 @@ def compare_heldout(out: Path, variants: list[str], seeds: list[int]):
         print(welch_line(f"{label} within {budget / 3600:.2f} h of training", in_time, variants[0]))
 
 
-def train(variant: str, seed: int, frames: int, exp: str, run_dir: Path, threads: int, overrides: list[str]):
+def train_command(variant: str, seed: int, frames: int, exp: str, run_dir: Path, threads: int,
+                  overrides: list[str]) -> list[str]:
+    """One run; ``resume=auto`` so that the benchmark started again on the same ``--out``
+    continues an unfinished run and leaves a finished one as it is."""
     quarter = frames // QUARTERS
-    cmd = [sys.executable, "train.py", f"+exp={exp}", "logger=csv", "logger.progress=false", f"seed={seed}",
-           f"total_frames={frames}", f"checkpoint_every={quarter}", *VARIANTS[variant],
-           f"threads={threads}", f"hydra.run.dir={run_dir}", *overrides]
-    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
-    if proc.returncode != 0:
-        raise RuntimeError(f"{' '.join(cmd)} failed:\n{proc.stderr[-3000:]}")
+    return [sys.executable, "train.py", f"+exp={exp}", "logger=csv", "logger.progress=false", f"seed={seed}",
+            f"total_frames={frames}", f"checkpoint_every={quarter}", *VARIANTS[variant],
+            f"threads={threads}", f"hydra.run.dir={run_dir}", "resume=auto", *overrides]
+
+
+def train_side_by_side(commands: list[list[str]], jobs: int):
+    """Run the commands ``jobs`` at a time, in order (seed by seed: with ``--jobs`` equal to
+    the number of variants, every variant of a seed trains beside the others, under the
+    same machine load, which is what a comparison by wall time needs)."""
+    for start in range(0, len(commands), jobs):
+        batch = [(cmd, subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True))
+                 for cmd in commands[start:start + jobs]]
+        for cmd, proc in batch:
+            _, err = proc.communicate()
+            if proc.returncode != 0:
+                raise RuntimeError(f"{' '.join(cmd)} failed:\n{err[-3000:]}")
 
 
 def main():
@@ -133,7 +147,10 @@ def main():
                         help=f"comma-separated names of {list(VARIANTS)}; the first is the reference")
     parser.add_argument("--exp", default="traj20", help="the conf/exp row every run trains")
     parser.add_argument("--threads", type=int, default=0, help="torch threads per run (0: train.py's default)")
-    parser.add_argument("--out", default="", help="keep the runs here (default: a temporary folder)")
+    parser.add_argument("--out", default="", help="keep the runs here (default: a temporary folder); "
+                        "started again on the same folder, it continues where it stopped")
+    parser.add_argument("--jobs", type=int, default=1,
+                        help="runs at a time; the number of variants trains each seed's variants side by side")
     parser.add_argument("--stage1", default="", help="train stage 2 (the adapter) on this stage-1 run directory")
     parser.add_argument("--heldout", action="store_true",
                         help="evaluate at each quarter and compare held-out S and F by frames and by wall time")
@@ -155,16 +172,19 @@ def main():
         curves = {**curves, **HELDOUT_CURVES}
         overrides += [f"eval_every={args.frames // QUARTERS}", f"eval_episodes={args.eval_episodes}",
                       "eval_video_steps=0"]
+    if args.jobs < 1:
+        parser.error(f"--jobs {args.jobs}: at least 1")
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(args.out or tmp)
+        train_side_by_side([train_command(variant, seed, args.frames, args.exp, out / f"{variant}_seed{seed}",
+                                          args.threads, overrides) for seed in seeds for variant in variants],
+                           args.jobs)
         last: dict[str, list[float]] = {}
         for variant in variants:
             means = {label: [] for label in curves}
             for seed in seeds:
-                run_dir = out / f"{variant}_seed{seed}"
-                train(variant, seed, args.frames, args.exp, run_dir, args.threads, overrides)
                 for label, name in curves.items():
-                    means[label].append(quarter_means(run_dir, name, args.frames))
+                    means[label].append(quarter_means(out / f"{variant}_seed{seed}", name, args.frames))
             last[variant] = [q[-1] for q in means[judged]]
             for label, per_seed in means.items():
                 by_quarter = [statistics.fmean(values) for values in zip(*per_seed)]

@@ -58,7 +58,43 @@ def test_recurrent_mode_runs_sequences_and_resets_at_episode_starts():
     torch.testing.assert_close(out["embed"][1, 3:], ref["embed"][0])
 
 
+def test_the_habitat_preset_builds_habitat_s_network():
+    """model=habitat: a GroupNorm ResNet-18 (17 convolutions in the stem and four stages of
+    two basic blocks, three 1x1 shortcuts) compressed to ~2,048 features, and a 2-layer LSTM
+    of 512 whose state carries both layers from step to step."""
+    from pathlib import Path
+
+    from hydra import compose, initialize_config_dir
+
+    from sda.config import register_configs, train_config
+    from sda.models.encoders import ResNet18Encoder
+
+    register_configs()
+    with initialize_config_dir(config_dir=str(Path(__file__).resolve().parents[1] / "conf"), version_base=None):
+        cfg = train_config(compose("config", overrides=["+exp=traj20", "model=habitat", "algo=habitat"]))
+    assert (cfg.model.privileged, cfg.algo.epochs, cfg.algo.num_envs) == ("traj", 1, 24)
+    obs = ObsShape(1, 24, 32, 20)
+    agent = build_agent(cfg.model, obs)
+    encoder = agent.modules["inputs"].perception
+    assert isinstance(encoder, ResNet18Encoder)
+    convs = [m for m in encoder.cnn[0].modules() if isinstance(m, torch.nn.Conv2d)]
+    assert sum(m.kernel_size != (1, 1) for m in convs) == 17 and len(convs) == 20
+    assert encoder.cnn[1].out_channels == 2048  # 32x24 leaves one cell: 2,048 channels of it
+    assert agent.core.lstm.num_layers == 2 and agent.core.lstm.hidden_size == 512
+    td = agent.actor(fake_batch(obs=obs))
+    assert td["embed"].shape == (3, 512) and td["next", "recurrent_state_h"].shape == (3, 2, 512)
+    step = fake_batch(obs=obs)
+    step["is_init"][:] = False
+    for key in ("recurrent_state_h", "recurrent_state_c"):
+        step[key] = td["next", key]
+    assert not torch.equal(agent.actor(step)["embed"], td["embed"])  # the state carried over changes the output
+
+
 def test_bad_model_config():
+    with pytest.raises(ValueError, match="perception"):
+        ModelConfig(perception="resnet50").validate()
+    with pytest.raises(ValueError, match="core_layers"):
+        ModelConfig(core_layers=0).validate()
     with pytest.raises(ValueError, match="traj_encoder"):
         build_agent(ModelConfig(traj_encoder="cnn"), OBS)
     with pytest.raises(ValueError, match="traj_length"):

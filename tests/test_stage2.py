@@ -177,16 +177,19 @@ def test_every_reader_sees_a_setting_a_stage1_checkpoint_predates_as_its_legacy_
 
 def test_a_checkpoint_from_before_cnn_precision_reads_as_float32(tmp_path, stage1_run):
     """Checkpoints written before ``model.cnn_precision`` (all the study's) were trained
-    in float32; the precision changes no weight, so stage 2 on one runs with the default
-    (auto) config and with bfloat16 alike."""
+    in float32, and before ``model.perception`` and ``model.core_layers`` with the small CNN
+    and one recurrent layer; the precision changes no weight, so stage 2 on one runs with
+    the default (auto) config and with bfloat16 alike."""
     import dataclasses
 
     from sda.checkpoint import Checkpoints
     checkpoints = Checkpoints(stage1_run / "checkpoints")
     state = load_checkpoint(checkpoints.latest())
-    del state["config"]["model"]["cnn_precision"]  # as the code before the setting wrote it
+    for key in ("cnn_precision", "perception", "core_layers"):
+        del state["config"]["model"][key]  # as the code before each setting wrote it
     checkpoints.save(state, 128)
-    assert load_checkpoint(checkpoints.latest())["config"]["model"]["cnn_precision"] == "float32"
+    model = load_checkpoint(checkpoints.latest())["config"]["model"]
+    assert (model["cnn_precision"], model["perception"], model["core_layers"]) == ("float32", "small", 1)
     assert stage2(tmp_path, stage1_run).stage1 is not None
     bf16 = dataclasses.replace(MODEL, cnn_precision="bfloat16")
     assert stage2(tmp_path / "bf16", stage1_run, model=bf16).stage1 is not None

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 from torchrl.data import Composite, TensorSpec
 
 from sda.config_checks import CheckedConfig
-from sda.models.encoders import CORES, PRECISIONS, TRAJ_ENCODERS
+from sda.models.encoders import CORES, PERCEPTION, PRECISIONS, TRAJ_ENCODERS
 
 # What the stage-1 policy gets beyond its sensors: row name -> (the inputs its input layer
 # concatenates after the sensors, in that order; what the latent z = mu(.) encodes).
@@ -35,7 +35,8 @@ class ModelConfig(CheckedConfig):
     traj_encoder: str = "mlp"  # mu: a key of sda.models.encoders.TRAJ_ENCODERS
     latent_dim: int = 128  # size of z
     traj_hidden: int = 256  # hidden width of mu
-    cnn_channels: int = 4  # first conv width; the second is twice that (the study's runs: 8)
+    perception: str = "small"  # the depth encoder: a key of sda.models.encoders.PERCEPTION
+    cnn_channels: int = 4  # first conv width; each later stage doubles it (the study's runs: 8; Habitat's: 32)
     perception_dim: int = 128  # perception feature size (also what the stage-2 adapter sees)
     # dtype the perception CNN computes in: a key of sda.models.encoders.PRECISIONS ("auto":
     # bfloat16 where the device computes it natively (AMX, AVX512-BF16, CUDA), else float32;
@@ -43,6 +44,7 @@ class ModelConfig(CheckedConfig):
     cnn_precision: str = "auto"
     core: str = "lstm"  # the recurrent core: a key of sda.models.encoders.CORES
     hidden_size: int = 256  # width of the fused inputs and of the recurrent state
+    core_layers: int = 1  # stacked recurrent layers (Habitat's social-nav policy: 2 LSTM layers of 512)
     proximity: bool = False  # Baseline + Proximity: auxiliary risk and compass heads
     proximity_coef: float = 0.1  # weight of the proximity loss in the PPO loss
 
@@ -50,8 +52,9 @@ class ModelConfig(CheckedConfig):
         self.require(self.privileged in PRIVILEGED, "privileged", f"one of {sorted(PRIVILEGED)}")
         self.require(self.traj_encoder in TRAJ_ENCODERS, "traj_encoder", f"one of {sorted(TRAJ_ENCODERS)}")
         self.require(self.core in CORES, "core", f"one of {sorted(CORES)}")
+        self.require(self.perception in PERCEPTION, "perception", f"one of {sorted(PERCEPTION)}")
         self.require(self.cnn_precision in PRECISIONS, "cnn_precision", f"one of {sorted(PRECISIONS)}")
-        for key in ("latent_dim", "traj_hidden", "cnn_channels", "perception_dim", "hidden_size"):
+        for key in ("latent_dim", "traj_hidden", "cnn_channels", "perception_dim", "hidden_size", "core_layers"):
             self.require(getattr(self, key) >= 1, key, "must be positive")
         self.require(self.proximity_coef >= 0, "proximity_coef", "must be >= 0")
 

@@ -112,6 +112,53 @@ class PerceptionEncoder(nn.Module):
         return features.float().reshape(*lead, -1)
 
 
+class BasicBlock(nn.Module):
+    """ResNet's basic block with GroupNorm, as habitat-baselines' ``resnet18`` builds it."""
+
+    def __init__(self, inputs: int, channels: int, stride: int, groups: int):
+        super().__init__()
+        self.body = nn.Sequential(
+            nn.Conv2d(inputs, channels, 3, stride=stride, padding=1, bias=False), nn.GroupNorm(groups, channels),
+            nn.ReLU(), nn.Conv2d(channels, channels, 3, padding=1, bias=False), nn.GroupNorm(groups, channels))
+        self.shortcut = nn.Identity() if stride == 1 and inputs == channels else nn.Sequential(
+            nn.Conv2d(inputs, channels, 1, stride=stride, bias=False), nn.GroupNorm(groups, channels))
+
+    def forward(self, x):
+        return torch.relu(self.body(x) + self.shortcut(x))
+
+
+class ResNet18Encoder(PerceptionEncoder):
+    """Habitat's perception (``model=habitat``): habitat-baselines' ResNetEncoder with the
+    ``resnet18`` backbone, ``channels`` base planes (Habitat: 32) and GroupNorm of half as
+    many groups, then its compression to about 2,048 features and a linear layer with the
+    boxes. One deviation: Habitat halves its 256 px images first (average pooling); ours are
+    32x24 and keep every pixel, so the 7x7 stem and the four stages leave 1x1 cells.
+    The forward pass (precision, layout) is PerceptionEncoder's."""
+
+    COMPRESSED = 2048  # habitat-baselines' after_compression_flat_size
+
+    def __init__(self, cameras: int, height: int, width: int, channels: int, out_dim: int, boxes: int = 5,
+                 precision: str = "auto"):
+        nn.Module.__init__(self)
+        self.precision = precision
+        groups = max(channels // 2, 1)
+        layers = [nn.Conv2d(cameras, channels, 7, stride=2, padding=3, bias=False), nn.GroupNorm(groups, channels),
+                  nn.ReLU(), nn.MaxPool2d(3, stride=2, padding=1)]
+        inputs = channels
+        for stage, stride in enumerate((1, 2, 2, 2)):
+            planes = channels * 2**stage
+            layers += [BasicBlock(inputs, planes, stride, groups), BasicBlock(planes, planes, 1, groups)]
+            inputs = planes
+        backbone = nn.Sequential(*layers)
+        with torch.no_grad():
+            cells = math.prod(backbone(torch.zeros(1, cameras, height, width)).shape[-2:])
+        compressed = round(self.COMPRESSED / cells)
+        self.cnn = nn.Sequential(backbone, nn.Conv2d(inputs, compressed, 3, padding=1, bias=False),
+                                 nn.GroupNorm(1, compressed), nn.ReLU(), nn.Flatten())
+        self.cnn[0][0].register_forward_hook(channels_last_under_autograd)
+        self.head = nn.Sequential(nn.Linear(compressed * cells + boxes * cameras, out_dim), nn.ReLU())
+
+
 class MLPTrajectoryEncoder(nn.Module):
     """mu: a 3-layer MLP over the flattened last N humanoid positions (the paper's)."""
 
@@ -145,8 +192,11 @@ class TransformerTrajectoryEncoder(nn.Module):
         return self.out(self.encoder(tokens).mean(dim=1)).reshape(*lead, -1)
 
 
-# Extension points (``model.traj_encoder``, ``model.core``): name -> class. An encoder takes
-# (trajectory length, hidden width, latent size) and maps (..., 2N) to (..., latent); a core
-# is a TorchRL recurrent module built with (input_size, hidden_size, in_key, out_key).
+# Extension points (``model.perception``, ``model.traj_encoder``, ``model.core``): name ->
+# class. A perception encoder takes (cameras, height, width, channels, output size, boxes,
+# precision) and maps depth and boxes to features; a trajectory encoder takes (trajectory
+# length, hidden width, latent size) and maps (..., 2N) to (..., latent); a core is a
+# TorchRL recurrent module built with (input_size, hidden_size, num_layers, in_key, out_key).
+PERCEPTION = {"small": PerceptionEncoder, "resnet18": ResNet18Encoder}
 TRAJ_ENCODERS = {"mlp": MLPTrajectoryEncoder, "transformer": TransformerTrajectoryEncoder}
 CORES = {"lstm": LSTMModule, "gru": GRUModule}

@@ -22,7 +22,7 @@ from torch import nn
 from torchrl.modules import ActorValueOperator, ProbabilisticActor, TanhNormal, ValueOperator
 
 from sda.models.config import ModelConfig, ObsShape
-from sda.models.encoders import CORES, TRAJ_ENCODERS, MLPTrajectoryEncoder, PerceptionEncoder
+from sda.models.encoders import CORES, PERCEPTION, TRAJ_ENCODERS, MLPTrajectoryEncoder
 
 SENSOR_KEYS = ("depth", "bbox", "prev_action")  # what every policy reads, deployed or not
 POSITION_SCALE = 0.1  # metres -> tens of metres: apartments are ~10 m across
@@ -48,8 +48,8 @@ class PolicyInputs(nn.Module):
     def __init__(self, cfg: ModelConfig, obs: ObsShape):
         super().__init__()
         self.privileged = cfg.privileged_inputs
-        self.perception = PerceptionEncoder(obs.cameras, obs.height, obs.width, cfg.cnn_channels, cfg.perception_dim,
-                                            obs.boxes, cfg.cnn_precision)
+        self.perception = PERCEPTION[cfg.perception](obs.cameras, obs.height, obs.width, cfg.cnn_channels,
+                                                     cfg.perception_dim, obs.boxes, cfg.cnn_precision)
         sizes = [PRIVILEGED_FEATURES[name][0] or cfg.latent_dim for name in self.privileged]
         extra = obs.action_dim + sum(sizes)
         self.fuse = nn.Sequential(nn.Linear(cfg.perception_dim + extra, cfg.hidden_size), nn.ReLU())
@@ -135,7 +135,8 @@ def build_agent(cfg: ModelConfig, obs: ObsShape) -> Agent:
     modules["inputs"] = PolicyInputs(cfg, obs)
     inputs = TensorDictModule(modules["inputs"], in_keys=[*SENSOR_KEYS, *cfg.privileged_inputs],
                               out_keys=["features", "perception"])
-    core = CORES[cfg.core](input_size=cfg.hidden_size, hidden_size=cfg.hidden_size, in_key="features", out_key="embed")
+    core = CORES[cfg.core](input_size=cfg.hidden_size, hidden_size=cfg.hidden_size, num_layers=cfg.core_layers,
+                           in_key="features", out_key="embed")
     modules["core"] = core
     common = TensorDictSequential(*[m for m in (latent, inputs, core) if m is not None])
 
