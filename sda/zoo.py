@@ -26,6 +26,7 @@ from hydra import compose, initialize_config_dir
 
 from sda.checkpoint import resolve_checkpoint
 from sda.config import apply_threads, eval_config, register_configs
+from sda.eval.paper_tables import TABLES
 from sda.eval.report import seed_means
 from sda.eval.runner import evaluate as evaluate_config
 from sda.models.loading import LoadedAgent, load_agent, trained_sensors
@@ -60,12 +61,15 @@ class ZooEntry:
         return seed_means(ROOT / self.evaluation)[str(self.run(seed).relative_to(ROOT))]
 
 
-def table_run(row: str, exp: str, sweep: str, sha256: str, frames: int = 1_024_000) -> ZooEntry:
-    """A stage-1 run trained for a paper table (sda.eval.paper_tables): seed 0 of
-    ``results/tables/runs/EXP_seed0``, evaluated under ``results/tables/eval/``."""
-    return ZooEntry(f"{row} ({frames:,} frames)", "stage1", exp,
-                    f"results/tables/eval/{exp}_seed0_{frames}", sweep, f"+exp={exp}", {0: sha256},
-                    runs="results/tables/runs")
+def table_run(row: str, table: str, label: str, sweep: str, sha256: str) -> ZooEntry:
+    """Seed 0 of a run trained for a paper table: the run, agent, evaluation and budget of
+    that table's row ``label`` (sda.eval.paper_tables.TABLES, where they are declared)."""
+    found = next(r for r in TABLES[table].rows if r.label == label)
+    run = Path(found.run)
+    exp = run.name.removesuffix("_seed0")
+    frames = found.snapshot or found.frames or TABLES[table].budget
+    return ZooEntry(f"{row} ({frames:,} frames)", found.agent, exp, found.evaluation, sweep, f"+exp={exp}",
+                    {0: sha256}, runs=str(run.parent))
 
 
 ZOO = {
@@ -116,23 +120,28 @@ ZOO = {
                       {
                        0: "e8ae55d2f27b52f29c57dbb429d1c2e5f799bb54c6578219ac0a9927c5185a24",
                       }),
-    "traj1_robot": table_run("trajectory length N = 1", "traj1_robot", "table_traj",
+    "traj1_robot": table_run("trajectory length N = 1", "traj_length", "1", "table_traj",
                              "94f17017dccd254440606722be1ff51476fb8bf253f67440085dc02807cba83e"),
-    "traj5_robot": table_run("trajectory length N = 5", "traj5_robot", "table_traj",
+    "traj5_robot": table_run("trajectory length N = 5", "traj_length", "5", "table_traj",
                              "4f03162964bdf6a88be2dda7035425729079145cee9618bb8d231c0dbb5cdaef"),
-    "traj50_robot": table_run("trajectory length N = 50", "traj50_robot", "table_traj",
+    "traj50_robot": table_run("trajectory length N = 50", "traj_length", "50", "table_traj",
                               "f6aa4c128b29a930e5a036c3d8445259efe37f6cdcdbea0d4d50d314cc4820d8"),
-    "traj20_robot_transformer": table_run("trajectory encoder: Transformer", "traj20_robot_transformer", "table_traj",
+    "traj20_robot_transformer": table_run("trajectory encoder: Transformer", "traj_encoder", "Transformer",
+                                          "table_traj",
                                           "77e60c845ff9b23bcca0de08a3c2dfb69a9cdaa7a49be2dbc6e2196654192011"),
-    "privileged_hgps": table_run("privileged information: hGPS (GT)", "baseline_hgps", "table_privileged",
+    "privileged_hgps": table_run("privileged information: hGPS (GT)", "privileged", "hGPS (GT)",
+                                 "table_privileged",
                                  "0b85873904b35fe58a4d1cd715abeb4e20afefadcccc0ad10f17e84e2dabbfb4"),
-    "privileged_hgps_traj": table_run("privileged information: hGPS + traj (GT)", "hgps_traj_robot",
+    "privileged_hgps_traj": table_run("privileged information: hGPS + traj (GT)", "privileged",
+                                      "hGPS + traj (GT)",
                                       "table_privileged",
                                       "26a65643cb42e1162415ed9648615ce73037fb60dfb54327191a4ecbab9a868a"),
-    "privileged_hgps_latent": table_run("privileged information: z from hGPS", "hgps_latent",
+    "privileged_hgps_latent": table_run("privileged information: z from hGPS", "privileged",
+                                        "z from hGPS (hGPS_A's stage 1)",
                                         "table_privileged",
                                         "4a1c7a3860924e75a60703502eec72c31cc5a72eb5592b3d68af037e311c93ff"),
-    "privileged_hgps_traj_latent": table_run("privileged information: z from hGPS + traj", "hgps_traj_latent_robot",
+    "privileged_hgps_traj_latent": table_run("privileged information: z from hGPS + traj", "privileged",
+                                             "z from hGPS + traj (hGPS_A + traj_A's stage 1)",
                                              "table_privileged",
                                              "fc675f3bcea26abc5ca9a80d31343db1406414d11adb84ad95cf0e6652165562"),
     "baseline_hgps": ZooEntry("Baseline (GT hGPS)", "stage1", "baseline_hgps", "results/study/eval_baseline_hgps",
