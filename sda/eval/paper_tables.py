@@ -26,6 +26,7 @@ from datetime import datetime
 from pathlib import Path
 
 from sda.checkpoint import PREFIX, finalize, load_checkpoint, newest_frames, resolve_checkpoint
+from sda.eval.compute import training_seconds
 from sda.eval.paired import paired_rows, read_episodes
 from sda.models.loading import trained_sensors
 
@@ -374,20 +375,25 @@ def render(table: Table, base: Path) -> str:
             trained.setdefault(row.run, row.label)
     if trained:
         lines += ["", "Runs trained for this table (wall time from the log's first line to the last checkpoint, "
-                  "other jobs beside it included):", "",
+                  "other jobs beside it included; the training loop's own time in brackets):", "",
                   *(f"* {label}: `{run}`, {run_record(base / run)}" for run, label in trained.items())]
     return "\n".join([*lines, *table.notes, ""])
 
 
 def run_record(run: Path) -> str:
-    """Frames, wall time and machine of a table's run, from its own ``train.log`` and
-    ``run_info.json``: the wall time runs from the log's first line to its last checkpoint,
-    so pauses and other jobs beside it are in it."""
+    """Frames, wall time and machine of a table's run, from its own ``train.log``, CSV log
+    and ``run_info.json``: the wall time runs from the log's first line to its last
+    checkpoint, so pauses and other jobs beside it are in it; the training loop's own time
+    (the sum of its batch times, sda.eval.compute.training_seconds) leaves out start-ups,
+    pauses and checkpoints."""
     info = json.loads((run / "run_info.json").read_text())
     lines = [line for line in (run / "train.log").read_text().splitlines() if line.startswith("[20")]
     last = [line for line in lines if "checkpoint " in line and line.rstrip().endswith(".pt")][-1]
     minutes = (stamp(last) - stamp(lines[0])).total_seconds() / 60
-    return f"{newest_frames(run):,} frames in {minutes:.0f} min on {info['machine']}, {info['threads']} thread(s)"
+    loop = training_seconds(run)[1]
+    in_loop = f" ({loop[-1] / 60:.0f} min in the training loop)" if len(loop) else ""
+    return (f"{newest_frames(run):,} frames in {minutes:.0f} min{in_loop} on {info['machine']}, "
+            f"{info['threads']} thread(s)")
 
 
 def stamp(line: str) -> datetime:
