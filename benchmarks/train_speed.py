@@ -20,6 +20,8 @@ steps per batch, a checkpoint every quarter):
   distributed  algo.collector=distributed algo.workers=2: TorchRL's DistributedCollector
   ddp          torchrun --nproc_per_node=2: two DD-PPO ranks (gloo), half the cores each
   stage2       the adapter (stage 2) on a tiny stage-1 run made first (untimed)
+  habitat      algo=habitat: Habitat's social-nav PPO settings (24 envs x 128 steps, 1 epoch)
+  habitat_network  the same with model=habitat: Habitat's ResNet-18 and 2-layer LSTM of 512
 Worker and rank rows keep the frames per batch of ``one`` (32 sub-envs per worker or
 rank), so every row learns from the same batch size. Each row also prints the median
 milliseconds per batch of collection and of training inside the loop (from the run's
@@ -61,6 +63,8 @@ ROWS = {
     "distributed": (TRAIN, [f"threads={CORES}", "algo.collector=distributed", "algo.workers=2", "algo.num_envs=32"]),
     "ddp": (TORCHRUN, [f"threads={HALF}", "algo.num_envs=32"]),
     "stage2": (TRAIN, [f"threads={CORES}", "stage=2"]),
+    "habitat": (TRAIN, [f"threads={CORES}", "algo=habitat"]),  # Habitat's PPO settings, our network
+    "habitat_network": (TRAIN, [f"threads={CORES}", "algo=habitat", "model=habitat"]),  # and its network
 }
 BF16 = ["model.cnn_precision=bfloat16"]
 ROWS["one_fp32"] = (TRAIN, [*ROWS["one"][1], "model.cnn_precision=float32"])  # auto (the default) against both
@@ -107,7 +111,7 @@ def main():
           f"model.cnn_precision=auto computes in {auto}; "
           f"ATEN_CPU_CAPABILITY={os.environ.get('ATEN_CPU_CAPABILITY', '')} "
           f"ONEDNN_MAX_CPU_ISA={os.environ.get('ONEDNN_MAX_CPU_ISA', '')}", flush=True)
-    fps = {}
+    fps, used = {}, {}
     with tempfile.TemporaryDirectory() as tmp:
         for name in rows:
             launcher, overrides = ROWS[name]
@@ -118,6 +122,7 @@ def main():
                 timed([*TRAIN, f"+exp={args.exp}", "logger=csv", "total_frames=2048", "checkpoint_every=2048",
                        *args.overrides, *[o for o in overrides if o != "stage=2"], f"hydra.run.dir={stage1}"])
                 overrides = [*overrides, f"stage1_checkpoint={stage1}"]
+            used[name] = overrides
             seconds = timed([*launcher, *common, *overrides, f"hydra.run.dir={tmp}/{name}"])
             fps[name] = args.frames / seconds
             ratio = f" = {fps[name] / fps['one']:.2f} x one" if "one" in fps and name != "one" else ""
@@ -128,7 +133,7 @@ def main():
     stage1_rows = {name: value for name, value in fps.items() if not name.startswith("stage2")}
     if len(stage1_rows) > 1:
         best = max(stage1_rows, key=stage1_rows.get)
-        print(f"fastest stage-1 setting measured on this CPU: {best} ({' '.join(ROWS[best][1])}), "
+        print(f"fastest stage-1 setting measured on this CPU: {best} ({' '.join(used[best])}), "
               f"{stage1_rows[best]:.0f} frames/s")
     print(json.dumps({name: round(value, 1) for name, value in fps.items()}))
 
