@@ -96,6 +96,20 @@ BUDGET = 1_024_000
 TRAJ20 = Row("20 (MLP)", "results/study/budget/traj20_robot_seed0_1024000_stage1", paper(0.92, 0.46, 0.44, 0.61, 0.50))
 SDA_S2 = "traj20_robot_stage2_seed0"
 SDA_S2_PAPER = paper(0.91, 0.45, 0.39, 0.57, 0.43)  # the paper's SDA S2, one humanoid at constant speed
+# The study's stage 2 that follows (the DAgger mix, the relative loss, boxes in psi's history):
+# the evaluation-only tables test it beside the paper's recipe, which finds but does not follow here
+BOXES_S2, BOXES = "traj20_robot_stage2_boxes_seed0", "SDA S2 (boxes recipe)"
+BOXES_NOTE = (f"The {BOXES} rows are the study's `{BOXES_S2}` (the DAgger mix, the relative loss and the "
+              "detector boxes in psi's history, 1.024M frames of stage 2), each tested against itself evaluated "
+              "as it was trained; the paper's numbers beside them are its SDA S2's.")
+
+
+def boxes_rows(reference: str, settings: tuple[tuple[str, tuple[str, ...], dict | None], ...]) -> tuple[Row, ...]:
+    """The boxes recipe's stage 2 evaluated as it trained (``reference``) and with each
+    (label, evaluate.py overrides, the paper's numbers) of ``settings``, each tested against it."""
+    first = study_row(reference, "eval_sda_stage2_boxes", BOXES_S2, SDA_S2_PAPER)
+    return (first, *(evaluated_row(label, BOXES_S2, "stage2", overrides, numbers, versus=reference)
+                     for label, overrides, numbers in settings))
 NOISE_FRAMES = 1_024_000  # fine-tuning per noise type (the paper: 1M)
 # noise -> (the paper's Baseline, the paper's SDA); "all" is ours: the paper's nearest row is depth + box
 NOISE_PAPER = {"depth": (paper(0.70, 0.32, 0.26, 0.43, 0.20), paper(0.83, 0.42, 0.34, 0.30, 0.37)),
@@ -192,18 +206,24 @@ TABLES = {
         (study_row("every step", "eval_sda_stage2", SDA_S2, SDA_S2_PAPER),
          evaluated_row("every 2 steps", SDA_S2, "stage2", ("hold_every=2",), paper(0.87, 0.39, 0.44, 0.63, 0.48)),
          evaluated_row("every 100 steps", SDA_S2, "stage2", ("hold_every=100",),
-                       paper(0.85, 0.38, 0.43, 0.64, 0.46))),
+                       paper(0.85, 0.38, 0.43, 0.64, 0.46)),
+         *boxes_rows(f"{BOXES}, every step",
+                     ((f"{BOXES}, every 2 steps", ("hold_every=2",), paper(0.87, 0.39, 0.44, 0.63, 0.48)),
+                      (f"{BOXES}, every 100 steps", ("hold_every=100",), paper(0.85, 0.38, 0.43, 0.64, 0.46))))),
         "the paper's table 'SDA performance considering missing readers' (Habitat 3.0)",
         ("", "The SDA stage-2 run is `traj20_robot_stage2_seed0` (1.024M frames of stage 2 on the 5.12M-frame "
-         "stage-1 run); z_hat is refreshed every k steps (`hold_every`).")),
+         "stage-1 run); z_hat is refreshed every k steps (`hold_every`).", "", BOXES_NOTE)),
     "human_speed": Table(
         "Humanoid speed (SDA stage 2, evaluation only)", 5_120_000, "constant",
         (study_row("constant", "eval_sda_stage2", SDA_S2, SDA_S2_PAPER),
          evaluated_row("half", SDA_S2, "stage2", ("env.speed_mode=half",), paper(0.87, 0.57, 0.28, 0.13, 0.70)),
          evaluated_row("random", SDA_S2, "stage2", ("env.speed_mode=random",),
-                       paper(0.90, 0.45, 0.25, 0.48, 0.40))),
+                       paper(0.90, 0.45, 0.25, 0.48, 0.40)),
+         *boxes_rows(f"{BOXES}, constant",
+                     ((f"{BOXES}, half", ("env.speed_mode=half",), paper(0.87, 0.57, 0.28, 0.13, 0.70)),
+                      (f"{BOXES}, random", ("env.speed_mode=random",), paper(0.90, 0.45, 0.25, 0.48, 0.40))))),
         "the paper's appendix table on humanoid speed (Habitat 3.0)",
-        ("", "Trained at constant speed, evaluated at each speed (`env.speed_mode`).")),
+        ("", "Trained at constant speed, evaluated at each speed (`env.speed_mode`).", "", BOXES_NOTE)),
     "humans": Table(
         "1, 2 and 3 humanoids (evaluation only)", 5_120_000, "SDA S2, 1 humanoid",
         (study_row("SDA S2, 1 humanoid", "eval_sda_stage2", SDA_S2, SDA_S2_PAPER),
@@ -215,10 +235,13 @@ TABLES = {
          evaluated_row("SDA S2, 3 humanoids", SDA_S2, "stage2", ("env.n_humans=3",),
                        paper(0.70, 0.38, 0.12, 0.78, 0.15)),
          evaluated_row("Baseline, 3 humanoids", "baseline_seed0", "stage1", ("env.n_humans=3",),
-                       paper(0.67, 0.36, 0.07, 0.83, 0.09), versus="Baseline, 1 humanoid")),
+                       paper(0.67, 0.36, 0.07, 0.83, 0.09), versus="Baseline, 1 humanoid"),
+         *boxes_rows(f"{BOXES}, 1 humanoid",
+                     ((f"{BOXES}, 2 humanoids", ("env.n_humans=2",), paper(0.80, 0.41, 0.18, 0.68, 0.20)),
+                      (f"{BOXES}, 3 humanoids", ("env.n_humans=3",), paper(0.70, 0.38, 0.12, 0.78, 0.15))))),
         "the paper's appendix table on multiple humans (Habitat 3.0)",
         ("", "The target is humanoid 0; the others walk their own paths (`env.n_humans`). Each SDA row is tested "
-         "against SDA S2 with one humanoid, each Baseline row against the Baseline with one.")),
+         "against SDA S2 with one humanoid, each Baseline row against the Baseline with one.", "", BOXES_NOTE)),
     "noise": Table(
         "Noisy depth, boxes and actuators (fine-tuned 1.024M frames with the noise)", 5_120_000, "Baseline, none",
         (study_row("Baseline, none", "eval_baseline", "baseline_seed0", BASELINE_PAPER),
