@@ -94,6 +94,20 @@ def paper(s, sps, f, cr, es) -> dict:
 
 BUDGET = 1_024_000
 TRAJ20 = Row("20 (MLP)", "results/study/budget/traj20_robot_seed0_1024000_stage1", paper(0.92, 0.46, 0.44, 0.61, 0.50))
+STAGE2 = ", stage 2"  # a stage-2 row's label: its stage-1 row's and this (+sweep=table_stage2)
+STAGE2_NOTE = ("Each stage-2 row (`+sweep=table_stage2`) is 1.024M frames of the study's stage-2 recipe that follows "
+               "(the DAgger mix, the relative loss, the boxes in psi's history) on its row's own 1.024M-frame stage-1 "
+               "run, tested against the N = 20 MLP row's stage 2, trained alike on `results/tables/runs/"
+               "traj20_robot_seed0` (the study kept no weights at 1.024M).")
+
+
+def stage2_row(label: str, exp: str, paper: dict | None = None, reference: str = "20 (MLP)") -> Row:
+    """The stage 2 of a table's stage-1 row ``label``, trained on that row's run."""
+    versus = "" if exp == "traj20_robot" else reference + STAGE2
+    return trained_row(label + STAGE2, f"{exp}_stage2", BUDGET, paper, agent="stage2", versus=versus)
+
+
+TRAJ20_STAGE2 = stage2_row("20 (MLP)", "traj20_robot")
 SDA_S2 = "traj20_robot_stage2_seed0"
 SDA_S2_PAPER = paper(0.91, 0.45, 0.39, 0.57, 0.43)  # the paper's SDA S2, one humanoid at constant speed
 # The study's stage 2 that follows (the DAgger mix, the relative loss, boxes in psi's history):
@@ -179,28 +193,35 @@ def scene_rows(where: str, overrides: tuple[str, ...]) -> tuple[Row, ...]:
 
 TABLES = {
     "traj_length": Table(
-        "Trajectory length N (stage 1)", BUDGET, TRAJ20.label,
+        "Trajectory length N (stage 1 and stage 2)", BUDGET, TRAJ20.label,
         (trained_row("1", "traj1_robot", BUDGET, paper(0.55, 0.14, 0.03, 0.75, 0.03)),
          trained_row("5", "traj5_robot", BUDGET, paper(0.62, 0.25, 0.05, 0.64, 0.06)),
          TRAJ20,
-         trained_row("50", "traj50_robot", BUDGET, paper(0.70, 0.29, 0.08, 0.78, 0.08))),
-        "the paper's appendix table 'Ablation on the length of trajectories' (250M frames, Habitat 3.0)"),
+         trained_row("50", "traj50_robot", BUDGET, paper(0.70, 0.29, 0.08, 0.78, 0.08)),
+         stage2_row("1", "traj1_robot"), stage2_row("5", "traj5_robot"), TRAJ20_STAGE2,
+         stage2_row("50", "traj50_robot")),
+        "the paper's appendix table 'Ablation on the length of trajectories' (250M frames, Habitat 3.0; "
+        "stage 1 only)", ("", STAGE2_NOTE)),
     "traj_encoder": Table(
-        "Trajectory encoder (stage 1, N = 20)", BUDGET, TRAJ20.label,
+        "Trajectory encoder (N = 20, stage 1 and stage 2)", BUDGET, TRAJ20.label,
         (TRAJ20,
-         trained_row("Transformer", "traj20_robot_transformer", BUDGET, paper(0.85, 0.15, 0.27, 0.76, 0.12))),
-        "the paper's appendix table 'Ablation on the type of encoder' (250M frames, Habitat 3.0)"),
+         trained_row("Transformer", "traj20_robot_transformer", BUDGET, paper(0.85, 0.15, 0.27, 0.76, 0.12)),
+         TRAJ20_STAGE2, stage2_row("Transformer", "traj20_robot_transformer")),
+        "the paper's appendix table 'Ablation on the type of encoder' (250M frames, Habitat 3.0; stage 1 only)",
+        ("", STAGE2_NOTE)),
     "privileged": Table(
-        "Privileged information (stage 1)", BUDGET, "traj (GT)",
+        "Privileged information (stage 1 and stage 2)", BUDGET, "traj (GT)",
         (trained_row("hGPS + traj (GT)", "hgps_traj_robot", BUDGET, paper(0.94, 0.58, 0.45, 0.64, 0.52)),
          trained_row("hGPS (GT)", "baseline_hgps", BUDGET, paper(0.93, 0.62, 0.46, 0.64, 0.48)),
          replace(TRAJ20, label="traj (GT)"),
          trained_row("z from hGPS (hGPS_A's stage 1)", "hgps_latent", BUDGET, None),
-         trained_row("z from hGPS + traj (hGPS_A + traj_A's stage 1)", "hgps_traj_latent_robot", BUDGET, None)),
+         trained_row("z from hGPS + traj (hGPS_A + traj_A's stage 1)", "hgps_traj_latent_robot", BUDGET, None),
+         replace(TRAJ20_STAGE2, label="traj (GT)" + STAGE2, paper=SDA_S2_PAPER),
+         stage2_row("hGPS_A", "hgps_latent", paper(0.70, 0.31, 0.05, 0.70, 0.03), "traj (GT)"),
+         stage2_row("hGPS_A + traj_A", "hgps_traj_latent_robot", paper(0.57, 0.21, 0.05, 0.30, 0.02), "traj (GT)")),
         "the paper's Table 2 (250M frames, Habitat 3.0)",
-        ("", "The last two rows are the stage-1 policies of the paper's stage-2 rows hGPS_A (paper: S 0.70, "
-         "SPS 0.31, F 0.05, CR 0.70, ES 0.03) and hGPS_A + traj_A (S 0.57, SPS 0.21, F 0.05, CR 0.30, ES 0.02); "
-         "the paper gives no stage-1 numbers for them.")),
+        ("", "The z-from-hGPS rows are the stage-1 policies of the paper's stage-2 rows hGPS_A and hGPS_A + traj_A; "
+         "the paper gives no stage-1 numbers for them.", "", STAGE2_NOTE)),
     "latent_rate": Table(
         "Latent update rate (SDA stage 2, evaluation only)", 5_120_000, "every step",
         (study_row("every step", "eval_sda_stage2", SDA_S2, SDA_S2_PAPER),
