@@ -121,7 +121,8 @@ BOXES_NOTE = (f"The {BOXES} rows are the study's `{BOXES_S2}` (the DAgger mix, t
 def boxes_rows(reference: str, settings: tuple[tuple[str, tuple[str, ...], dict | None], ...]) -> tuple[Row, ...]:
     """The boxes recipe's stage 2 evaluated as it trained (``reference``) and with each
     (label, evaluate.py overrides, the paper's numbers) of ``settings``, each tested against it."""
-    first = study_row(reference, "eval_sda_stage2_boxes", BOXES_S2, SDA_S2_PAPER)
+    # tested against nothing: the paper has one SDA S2, so its numbers cannot tell two recipes apart
+    first = replace(study_row(reference, "eval_sda_stage2_boxes", BOXES_S2, SDA_S2_PAPER), versus=reference)
     return (first, *(evaluated_row(label, BOXES_S2, "stage2", overrides, numbers, versus=reference)
                      for label, overrides, numbers in settings))
 NOISE_FRAMES = 1_024_000  # fine-tuning per noise type (the paper: 1M)
@@ -361,6 +362,8 @@ def verdict(paper_diff: float, ours_diff: float, p: float) -> str:
     """Whether our difference to the reference goes the paper's way, and whether it is significant."""
     if p >= ALPHA:
         return "not significant"
+    if paper_diff == 0:
+        return "the paper shows no difference"
     return "the paper's direction" if (ours_diff > 0) == (paper_diff > 0) else "against the paper's direction"
 
 
