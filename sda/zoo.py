@@ -50,6 +50,7 @@ class ZooEntry:
     overrides: str  # its train.py row
     sha256: dict  # training seed -> the sha256 of its finished checkpoint
     runs: str = "results/study"  # where its run directories are, from the checkout
+    settings: tuple[str, ...] = ()  # evaluate.py overrides its committed evaluation used (ORCA humanoids)
 
     def run(self, seed: int) -> Path:
         if seed not in self.sha256:
@@ -69,7 +70,7 @@ def table_run(row: str, table: str, label: str, sweep: str, sha256: str) -> ZooE
     exp = run.name.removesuffix("_seed0")
     frames = found.snapshot or found.frames or TABLES[table].budget
     return ZooEntry(f"{row} ({frames:,} frames)", found.agent, exp, found.evaluation, sweep, f"+exp={exp}",
-                    {0: sha256}, runs=str(run.parent))
+                    {0: sha256}, runs=str(run.parent), settings=found.overrides)
 
 
 ZOO = {
@@ -144,6 +145,10 @@ ZOO = {
                                              "z from hGPS + traj (hGPS_A + traj_A's stage 1)",
                                              "table_privileged",
                                              "fc675f3bcea26abc5ca9a80d31343db1406414d11adb84ad95cf0e6652165562"),
+    "orca_baseline": table_run("ORCA humanoids: Baseline", "orca", "Baseline + ORCA", "table_orca",
+                               "ff11018aa1c0c706486c98a269ffa8fea0bde6c06b2dacbe6065f0b36d519292"),
+    "orca_sda_stage1": table_run("ORCA humanoids: SDA S1", "orca", "SDA S1 + ORCA", "table_orca",
+                                 "1a32f6e5867a35aead8414a9bd86afebf941bba64fba3d73f3f7fffd59fed744"),
     "baseline_hgps": ZooEntry("Baseline (GT hGPS)", "stage1", "baseline_hgps", "results/study/eval_baseline_hgps",
                       "study_hgps", "+exp=baseline_hgps",
                       {
@@ -181,14 +186,15 @@ def load(name: str, seed: int = 0) -> LoadedAgent:
 
 def evaluate(name: str, seed: int = 0, episodes: int = 10, threads: int = 1, overrides=()) -> tuple[list[dict], dict]:
     """A zoo policy's seed on the first ``episodes`` test episodes of env=search, as the
-    study evaluated it (so its rows equal the committed ones); ``overrides`` are more
-    evaluate.py settings (``env.max_steps=500`` for a quick look)."""
+    study or its table evaluated it (so its rows equal the committed ones; ORCA humanoids
+    for the ORCA policies); ``overrides`` are more evaluate.py settings
+    (``env.max_steps=500`` for a quick look)."""
     path = checkpoint(name, seed)
     register_configs()
     with initialize_config_dir(str(config_dirs()[0]), version_base=None):
         cfg = eval_config(compose("evaluate", [f"agent={entry(name).agent}", f"checkpoints=[{path}]",
                                                f"episodes={episodes}", *EVALUATION, *trained_sensors(path),
-                                               *overrides]))
+                                               *entry(name).settings, *overrides]))
     apply_threads(threads)
     return evaluate_config(cfg)
 

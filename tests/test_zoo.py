@@ -15,7 +15,7 @@ def test_the_zoo_lists_every_committed_policy_with_its_metrics(capsys):
         for seed in item.sha256:
             means = item.metrics(seed)
             assert f"| `{name}` | {seed} | {item.agent} | {item.row} | {means['S']:.2f} | {means['SPS']:.2f} |" in out
-    assert sum(len(item.sha256) for item in zoo.ZOO.values()) == 30  # every finished run of the study and tables
+    assert sum(len(item.sha256) for item in zoo.ZOO.values()) == 32  # every finished run of the study and tables
 
 
 def test_every_zoo_checkpoint_matches_its_sha256_and_bad_names_are_refused(tmp_path, monkeypatch):
@@ -47,6 +47,16 @@ def test_a_zoo_policy_replays_its_committed_test_episodes_exactly():
             assert str(ours[key]) == theirs[key] or float(ours[key]) == float(theirs[key]), (episode, key)
         for key in ("SPS", "TD"):
             assert float(ours[key]) == pytest.approx(float(theirs[key]), rel=1e-4), (episode, key)
+
+
+def test_a_table_policy_is_evaluated_with_its_table_s_settings(monkeypatch):
+    """An ORCA policy plays ORCA humanoids, as its committed evaluation did."""
+    seen = []
+    monkeypatch.setattr(zoo, "evaluate_config", lambda cfg: seen.append(cfg) or ([], {}))
+    zoo.evaluate("orca_baseline", episodes=1)
+    zoo.evaluate("baseline", episodes=1)
+    assert (seen[0].env.human_avoidance, seen[0].env.waypoint_radius) == ("orca", 0.2)
+    assert seen[1].env.human_avoidance == "none"
 
 
 def test_the_readme_and_docs_zoo_tables_are_generated_from_the_list():

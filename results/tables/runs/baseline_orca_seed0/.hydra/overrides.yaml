@@ -1,0 +1,6 @@
+- env=search
+- +exp=baseline
+- seed=0
+- +sweep=table_orca
+- resume=auto
+- threads=1
