@@ -26,7 +26,7 @@ from hydra import compose, initialize_config_dir
 
 from sda.checkpoint import resolve_checkpoint
 from sda.config import apply_threads, eval_config, register_configs
-from sda.eval.paper_tables import TABLES
+from sda.eval.paper_tables import TABLES, frames_needed
 from sda.eval.report import seed_means
 from sda.eval.runner import evaluate as evaluate_config
 from sda.models.loading import LoadedAgent, load_agent, trained_sensors
@@ -68,7 +68,7 @@ def table_run(row: str, table: str, label: str, sweep: str, sha256: str) -> ZooE
     found = next(r for r in TABLES[table].rows if r.label == label)
     run = Path(found.run)
     exp = run.name.removesuffix("_seed0")
-    frames = found.snapshot or found.frames or TABLES[table].budget
+    frames = frames_needed(found, TABLES[table])
     return ZooEntry(f"{row} ({frames:,} frames)", found.agent, exp, found.evaluation, sweep, f"+exp={exp}",
                     {0: sha256}, runs=str(run.parent), settings=found.overrides)
 

@@ -328,6 +328,11 @@ def episodes_of(row: Row, base: Path) -> dict[int, dict]:
     return read_episodes(base / row.evaluation, row.eval_run)
 
 
+def frames_needed(row: Row, table: Table) -> int:
+    """The frames a row's own run must reach before it can be evaluated."""
+    return row.snapshot or row.frames or table.budget
+
+
 def row_status(row: Row, table: Table, base: Path) -> str:
     if evaluated(row, base):
         return "evaluated"
@@ -337,7 +342,7 @@ def row_status(row: Row, table: Table, base: Path) -> str:
         return "trained, not evaluated"
     if not (base / row.run).is_dir():
         return "not started"
-    frames, budget = newest_frames(base / row.run), row.snapshot or row.frames or table.budget
+    frames, budget = newest_frames(base / row.run), frames_needed(row, table)
     return f"training, {frames:,} of {budget:,} frames" if frames < budget else "trained, not evaluated"
 
 
@@ -384,8 +389,12 @@ def budget_words(table: Table) -> str:
     return f"{table.budget:,} frames of stage 1" if table.budget else "stage 1 for the frames its label gives"
 
 
+def has_paper(table: Table) -> bool:
+    return any(row.paper for row in table.rows)
+
+
 def paper_words(table: Table) -> str:
-    if any(row.paper for row in table.rows):
+    if has_paper(table):
         return f"Each cell: ours (the paper's, from {table.paper_source})."
     return f"Ours only ({table.paper_source})."
 
@@ -412,7 +421,7 @@ def render(table: Table, base: Path) -> str:
         paired = {r["metric"]: r for r in paired_rows(episodes, episodes_of(versus, base))}
         label = row.label if versus is reference else f"{row.label} vs {versus.label}"
         tests.append(f"| {label} | " + " | ".join(test_cell(paired[m], row, versus, m) for m in METRICS) + " |")
-    differences = "difference, the paper's difference, p" if any(r.paper for r in table.rows) else "difference, p"
+    differences = "difference, the paper's difference, p" if has_paper(table) else "difference, p"
     lines += ["", f"Paired t-tests against {reference.label} (or the row named) over the same episodes "
               f"({differences}; CR is better when lower):", "",
               "| row | " + " | ".join(METRICS) + " |", "|---|" + "---|" * len(METRICS), *tests]

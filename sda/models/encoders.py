@@ -93,15 +93,21 @@ class PerceptionEncoder(nn.Module):
                  precision: str = "auto"):
         super().__init__()
         self.precision = precision
+        self.cnn, flat = self.backbone(cameras, height, width, channels)
+        first_conv = next(m for m in self.cnn.modules() if isinstance(m, nn.Conv2d))
+        first_conv.register_forward_hook(channels_last_under_autograd)
+        self.head = nn.Sequential(nn.Linear(flat + boxes * cameras, out_dim), nn.ReLU())
+
+    @staticmethod
+    def backbone(cameras: int, height: int, width: int, channels: int) -> tuple[nn.Sequential, int]:
+        """The CNN, depth images to a flat vector, and that vector's size."""
         c1, c2 = channels, 2 * channels
-        self.cnn = nn.Sequential(
+        cnn = nn.Sequential(
             nn.Conv2d(cameras, c1, 3, stride=2, padding=1), nn.ReLU(), ResidualBlock(c1),
             nn.Conv2d(c1, c2, 3, stride=2, padding=1), nn.ReLU(), ResidualBlock(c2),
             nn.Flatten(),
         )
-        self.cnn[0].register_forward_hook(channels_last_under_autograd)
-        flat = c2 * math.ceil(math.ceil(height / 2) / 2) * math.ceil(math.ceil(width / 2) / 2)
-        self.head = nn.Sequential(nn.Linear(flat + boxes * cameras, out_dim), nn.ReLU())
+        return cnn, c2 * math.ceil(math.ceil(height / 2) / 2) * math.ceil(math.ceil(width / 2) / 2)
 
     def forward(self, depth: torch.Tensor, bbox: torch.Tensor) -> torch.Tensor:
         lead = depth.shape[:-3]
@@ -133,14 +139,12 @@ class ResNet18Encoder(PerceptionEncoder):
     many groups, then its compression to about 2,048 features and a linear layer with the
     boxes. One deviation: Habitat halves its 256 px images first (average pooling); ours are
     32x24 and keep every pixel, so the 7x7 stem and the four stages leave 1x1 cells.
-    The forward pass (precision, layout) is PerceptionEncoder's."""
+    Everything but the backbone (precision, layout, the head) is PerceptionEncoder's."""
 
     COMPRESSED = 2048  # habitat-baselines' after_compression_flat_size
 
-    def __init__(self, cameras: int, height: int, width: int, channels: int, out_dim: int, boxes: int = 5,
-                 precision: str = "auto"):
-        nn.Module.__init__(self)
-        self.precision = precision
+    @classmethod
+    def backbone(cls, cameras: int, height: int, width: int, channels: int) -> tuple[nn.Sequential, int]:
         groups = max(channels // 2, 1)
         layers = [nn.Conv2d(cameras, channels, 7, stride=2, padding=3, bias=False), nn.GroupNorm(groups, channels),
                   nn.ReLU(), nn.MaxPool2d(3, stride=2, padding=1)]
@@ -149,14 +153,13 @@ class ResNet18Encoder(PerceptionEncoder):
             planes = channels * 2**stage
             layers += [BasicBlock(inputs, planes, stride, groups), BasicBlock(planes, planes, 1, groups)]
             inputs = planes
-        backbone = nn.Sequential(*layers)
+        resnet = nn.Sequential(*layers)
         with torch.no_grad():
-            cells = math.prod(backbone(torch.zeros(1, cameras, height, width)).shape[-2:])
-        compressed = round(self.COMPRESSED / cells)
-        self.cnn = nn.Sequential(backbone, nn.Conv2d(inputs, compressed, 3, padding=1, bias=False),
-                                 nn.GroupNorm(1, compressed), nn.ReLU(), nn.Flatten())
-        self.cnn[0][0].register_forward_hook(channels_last_under_autograd)
-        self.head = nn.Sequential(nn.Linear(compressed * cells + boxes * cameras, out_dim), nn.ReLU())
+            cells = math.prod(resnet(torch.zeros(1, cameras, height, width)).shape[-2:])
+        compressed = round(cls.COMPRESSED / cells)
+        cnn = nn.Sequential(resnet, nn.Conv2d(inputs, compressed, 3, padding=1, bias=False),
+                            nn.GroupNorm(1, compressed), nn.ReLU(), nn.Flatten())
+        return cnn, compressed * cells
 
 
 class MLPTrajectoryEncoder(nn.Module):
