@@ -23,6 +23,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf
 
 from sda.checkpoint import resolve_checkpoint
 from sda.config import apply_threads, eval_config, register_configs
@@ -51,6 +52,7 @@ class ZooEntry:
     sha256: dict  # training seed -> the sha256 of its finished checkpoint
     runs: str = "results/study"  # where its run directories are, from the checkout
     settings: tuple[str, ...] = ()  # evaluate.py overrides its committed evaluation used (ORCA humanoids)
+    evaluated: str = ""  # the snapshot its committed evaluation loaded (same weights as the run's final file)
 
     def run(self, seed: int) -> Path:
         if seed not in self.sha256:
@@ -59,18 +61,21 @@ class ZooEntry:
 
     def metrics(self, seed: int) -> dict:
         """The metric means of this seed in the committed evaluation."""
-        return seed_means(ROOT / self.evaluation)[str(self.run(seed).relative_to(ROOT))]
+        return seed_means(ROOT / self.evaluation)[self.evaluated or str(self.run(seed).relative_to(ROOT))]
 
 
-def table_run(row: str, table: str, label: str, sweep: str, sha256: str) -> ZooEntry:
+def table_run(row: str, table: str, label: str, sha256: str, frames: int = 0) -> ZooEntry:
     """Seed 0 of a run trained for a paper table: the run, agent, evaluation and budget of
-    that table's row ``label`` (sda.eval.paper_tables.TABLES, where they are declared)."""
+    that table's row ``label`` (sda.eval.paper_tables.TABLES, where they are declared); its
+    sweep and ``+exp`` row as the run recorded them (``.hydra/overrides.yaml``). ``frames``:
+    the policy's whole training, where its run continued another (the budget table's)."""
     found = next(r for r in TABLES[table].rows if r.label == label)
     run = Path(found.run)
-    exp = run.name.removesuffix("_seed0")
-    frames = frames_needed(found, TABLES[table])
-    return ZooEntry(f"{row} ({frames:,} frames)", found.agent, exp, found.evaluation, sweep, f"+exp={exp}",
-                    {0: sha256}, runs=str(run.parent), settings=found.overrides)
+    recorded = dict(item.split("=", 1) for item in OmegaConf.load(ROOT / run / ".hydra" / "overrides.yaml"))
+    frames = frames or frames_needed(found, TABLES[table])
+    return ZooEntry(f"{row} ({frames:,} frames)", found.agent, run.name.removesuffix("_seed0"), found.evaluation,
+                    recorded["+sweep"], f"+exp={recorded['+exp']}", {0: sha256}, runs=str(run.parent),
+                    settings=found.overrides, evaluated=found.checkpoint if found.snapshot else "")
 
 
 ZOO = {
@@ -121,34 +126,35 @@ ZOO = {
                       {
                        0: "e8ae55d2f27b52f29c57dbb429d1c2e5f799bb54c6578219ac0a9927c5185a24",
                       }),
-    "traj1_robot": table_run("trajectory length N = 1", "traj_length", "1", "table_traj",
+    "traj1_robot": table_run("trajectory length N = 1", "traj_length", "1",
                              "94f17017dccd254440606722be1ff51476fb8bf253f67440085dc02807cba83e"),
-    "traj5_robot": table_run("trajectory length N = 5", "traj_length", "5", "table_traj",
+    "traj5_robot": table_run("trajectory length N = 5", "traj_length", "5",
                              "4f03162964bdf6a88be2dda7035425729079145cee9618bb8d231c0dbb5cdaef"),
-    "traj50_robot": table_run("trajectory length N = 50", "traj_length", "50", "table_traj",
+    "traj50_robot": table_run("trajectory length N = 50", "traj_length", "50",
                               "f6aa4c128b29a930e5a036c3d8445259efe37f6cdcdbea0d4d50d314cc4820d8"),
     "traj20_robot_transformer": table_run("trajectory encoder: Transformer", "traj_encoder", "Transformer",
-                                          "table_traj",
                                           "77e60c845ff9b23bcca0de08a3c2dfb69a9cdaa7a49be2dbc6e2196654192011"),
     "privileged_hgps": table_run("privileged information: hGPS (GT)", "privileged", "hGPS (GT)",
-                                 "table_privileged",
                                  "0b85873904b35fe58a4d1cd715abeb4e20afefadcccc0ad10f17e84e2dabbfb4"),
     "privileged_hgps_traj": table_run("privileged information: hGPS + traj (GT)", "privileged",
                                       "hGPS + traj (GT)",
-                                      "table_privileged",
                                       "26a65643cb42e1162415ed9648615ce73037fb60dfb54327191a4ecbab9a868a"),
     "privileged_hgps_latent": table_run("privileged information: z from hGPS", "privileged",
                                         "z from hGPS (hGPS_A's stage 1)",
-                                        "table_privileged",
                                         "4a1c7a3860924e75a60703502eec72c31cc5a72eb5592b3d68af037e311c93ff"),
     "privileged_hgps_traj_latent": table_run("privileged information: z from hGPS + traj", "privileged",
                                              "z from hGPS + traj (hGPS_A + traj_A's stage 1)",
-                                             "table_privileged",
                                              "fc675f3bcea26abc5ca9a80d31343db1406414d11adb84ad95cf0e6652165562"),
-    "orca_baseline": table_run("ORCA humanoids: Baseline", "orca", "Baseline + ORCA", "table_orca",
+    "orca_baseline": table_run("ORCA humanoids: Baseline", "orca", "Baseline + ORCA",
                                "ff11018aa1c0c706486c98a269ffa8fea0bde6c06b2dacbe6065f0b36d519292"),
-    "orca_sda_stage1": table_run("ORCA humanoids: SDA S1", "orca", "SDA S1 + ORCA", "table_orca",
+    "orca_sda_stage1": table_run("ORCA humanoids: SDA S1", "orca", "SDA S1 + ORCA",
                                  "1a32f6e5867a35aead8414a9bd86afebf941bba64fba3d73f3f7fffd59fed744"),
+    "baseline_budget": table_run("Baseline, the study's run continued", "budget", "Baseline, 10.240M",
+                                 "354806ac5ef779f4da84669587831fc5d86d0e783b2812a90704a98e26676b98",
+                                 frames=10_240_000),
+    "sda_stage1_budget": table_run("SDA S1, the study's run continued", "budget", "SDA S1, 10.240M",
+                                   "39e9226bf8867098c0452c512b2771d6b71e07d43c34606b721d1061616bdc9f",
+                                   frames=10_240_000),
     "baseline_hgps": ZooEntry("Baseline (GT hGPS)", "stage1", "baseline_hgps", "results/study/eval_baseline_hgps",
                       "study_hgps", "+exp=baseline_hgps",
                       {

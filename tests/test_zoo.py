@@ -15,7 +15,7 @@ def test_the_zoo_lists_every_committed_policy_with_its_metrics(capsys):
         for seed in item.sha256:
             means = item.metrics(seed)
             assert f"| `{name}` | {seed} | {item.agent} | {item.row} | {means['S']:.2f} | {means['SPS']:.2f} |" in out
-    assert sum(len(item.sha256) for item in zoo.ZOO.values()) == 32  # every finished run of the study and tables
+    assert sum(len(item.sha256) for item in zoo.ZOO.values()) == 34  # every finished run of the study and tables
 
 
 def test_every_zoo_checkpoint_matches_its_sha256_and_bad_names_are_refused(tmp_path, monkeypatch):
@@ -33,13 +33,18 @@ def test_every_zoo_checkpoint_matches_its_sha256_and_bad_names_are_refused(tmp_p
 
 
 @pytest.mark.slow
-def test_a_zoo_policy_replays_its_committed_test_episodes_exactly():
+@pytest.mark.parametrize("name", ["baseline", "sda_stage1_budget"])
+def test_a_zoo_policy_replays_its_committed_test_episodes_exactly(name):
     """The outcome of each of the first 5 episodes (success, collision, first encounter,
     follow steps) exactly; distances to 1e-4 relative: the committed CSVs were written on
-    an AVX-512 CPU, and another CPU's float kernels round differently."""
-    rows, _ = zoo.evaluate("baseline", seed=0, episodes=10)
-    evaluation = zoo.ROOT / zoo.ZOO["baseline"].evaluation / "episodes.csv"
-    committed = [r for r in csv.DictReader(open(evaluation)) if r["run"].endswith("baseline_seed0")]
+    an AVX-512 or AVX2 CPU, and another CPU's float kernels round differently. The budget
+    policy's evaluation loaded a snapshot: its final, weights-only file must play the same."""
+    item = zoo.ZOO[name]
+    rows, _ = zoo.evaluate(name, seed=0, episodes=10)
+    evaluated = item.evaluated or str(item.run(0).relative_to(zoo.ROOT))
+    committed = [r for r in csv.DictReader(open(zoo.ROOT / item.evaluation / "episodes.csv"))
+                 if r["run"] == evaluated]
+    assert committed, evaluated
     for episode in range(5):
         ours = next(r for r in rows if int(r["episode_id"]) == episode)
         theirs = next(r for r in committed if int(float(r["episode_id"])) == episode)
