@@ -8,7 +8,8 @@ more) variants of the training settings and compare their logged curves by quart
     python benchmarks/learning_curves.py --stage1 results/study/traj20_robot_seed0 --exp traj20_robot \
         --variants adapter_envs32,adapter_envs64 --frames 204800 env=search ...   # stage 2: the adapter
     python benchmarks/learning_curves.py --variants ppo,habitat --heldout --frames 983040 --exp traj20_robot \
-        --jobs 2 --threads 1 env=search  # held-out S and F by frames and by wall time, each seed's pair side by side
+        --jobs 2 --threads 1 --plot curves.png env=search  # held-out S and F by frames and by wall time,
+        # each seed's pair side by side
 
 Every run is ``train.py +exp=EXP logger=csv`` with the given frames and seed, one checkpoint
 per quarter; only the variant's overrides (VARIANTS) differ. Printed per variant: the mean
@@ -36,9 +37,10 @@ import sys
 import tempfile
 from pathlib import Path
 
+from matplotlib.figure import Figure
 from scipy import stats
 
-from sda.eval.compute import training_seconds
+from sda.eval.compute import evaluations_in_time, training_seconds
 from sda.eval.plots import read_curve
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -81,13 +83,30 @@ def quarter_means(run_dir: Path, name: str, frames: int) -> list[float]:
 def heldout_within(run_dir: Path, name: str, seconds: float) -> float:
     """The held-out metric of the run's last evaluation made within ``seconds`` of training
     (NaN if none was)."""
-    frames, elapsed = training_seconds(run_dir)
-    last = float("nan")
-    for step, value in zip(*read_curve(run_dir, name)):
-        done = next((t for f, t in zip(frames, elapsed) if f >= step), float("inf"))
-        if done <= seconds:
-            last = float(value)
-    return last
+    times, values = evaluations_in_time(run_dir, name)
+    return float(values[times <= seconds][-1]) if (times <= seconds).any() else float("nan")
+
+
+def draw_heldout(runs: dict[str, list[Path]], out: Path) -> Path:
+    """Held-out S and F of every run against frames and against training hours: one colour
+    per variant, one line per seed."""
+    fig = Figure(figsize=(11, 7))
+    axes = fig.subplots(2, 2)
+    for row, (label, name) in zip(axes, HELDOUT_CURVES.items()):
+        for colour, (variant, run_dirs) in enumerate(runs.items()):
+            for seed, run in enumerate(run_dirs):
+                frames, values = read_curve(run, name)
+                hours = evaluations_in_time(run, name)[0] / 3600
+                style = dict(color=f"C{colour}", marker="o", ls="-" if seed == 0 else "--",
+                             label=f"{variant}, seed {run.name.rsplit('_seed', 1)[1]}")
+                row[0].plot(frames, values, **style)
+                row[1].plot(hours, values, **style)
+        row[0].set(xlabel="frames", ylabel=label)
+        row[1].set(xlabel="training hours (the loop's own time)", ylabel=label)
+    axes[0][0].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out, dpi=80)
+    return out
 
 
 def welch_line(label: str, values: dict[str, list[float]], reference: str) -> str:
@@ -103,9 +122,11 @@ def welch_line(label: str, values: dict[str, list[float]], reference: str) -> st
     return f"{label}: " + "; ".join(parts)
 
 
-def compare_heldout(out: Path, variants: list[str], seeds: list[int]):
+def compare_heldout(out: Path, variants: list[str], seeds: list[int], plot: str):
     """Held-out S and F at the same frames and at the same training wall time."""
     runs = {v: [out / f"{v}_seed{s}" for s in seeds] for v in variants}
+    if plot:
+        print(f"curves: {draw_heldout(runs, Path(plot))}")
     hours = {v: [training_seconds(r)[1][-1] / 3600 for r in rs] for v, rs in runs.items()}
     print(welch_line("training hours", hours, variants[0]))
     budget = min(min(h) for h in hours.values()) * 3600
@@ -154,6 +175,8 @@ def main():
     parser.add_argument("--stage1", default="", help="train stage 2 (the adapter) on this stage-1 run directory")
     parser.add_argument("--heldout", action="store_true",
                         help="evaluate at each quarter and compare held-out S and F by frames and by wall time")
+    parser.add_argument("--plot", default="", help="with --heldout: draw held-out S and F against frames and "
+                        "against training hours into this PNG")
     parser.add_argument("--eval-episodes", type=int, default=32, help="val episodes per evaluation (--heldout)")
     parser.add_argument("overrides", nargs="*", help="more train.py overrides, the same for every run")
     args = parser.parse_args()
@@ -172,6 +195,8 @@ def main():
         curves = {**curves, **HELDOUT_CURVES}
         overrides += [f"eval_every={args.frames // QUARTERS}", f"eval_episodes={args.eval_episodes}",
                       "eval_video_steps=0"]
+    if args.plot and not args.heldout:
+        parser.error("--plot draws the held-out curves: add --heldout")
     if args.jobs < 1:
         parser.error(f"--jobs {args.jobs}: at least 1")
     with tempfile.TemporaryDirectory() as tmp:
@@ -191,7 +216,7 @@ def main():
                 print(f"{variant:16s} {label:20s} by quarter: {' '.join(f'{v:8.3f}' for v in by_quarter)}",
                       flush=True)
         if args.heldout:
-            compare_heldout(out, variants, seeds)
+            compare_heldout(out, variants, seeds, args.plot)
     reference = variants[0]
     for variant in variants:
         line = f"last-quarter {judged}, {variant}: seeds {' '.join(f'{v:.4g}' for v in last[variant])}"

@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from sda.eval.compute import latency_ms, parameter_count, training_compute
+from sda.eval.compute import evaluations_in_time, latency_ms, parameter_count, training_compute, training_seconds
 from sda.eval.report import main, parse_row, report
 from sda.models.loading import load_agent
 
@@ -49,6 +49,19 @@ def test_compute_columns_of_a_tiny_trained_run(stage1_run):
     c = training_compute(stage1_run)
     assert c["frames"] == 64 and c["train_hours"] > 0 and c["machine"] == "not recorded"
     assert latency_ms("heuristic", "0", steps=60)[0] > 0
+
+
+def test_evaluations_are_timed_by_the_training_batches_before_them(tmp_path):
+    """Batches of 100 frames at 100, 50 and 200 frames/s end at 1, 3 and 3.5 s of training;
+    an evaluation at frame 200 counts the first two batches, one past the log none."""
+    scalars = tmp_path / "csv" / "scalars"
+    (scalars / "time").mkdir(parents=True)
+    (scalars / "heldout").mkdir()
+    (scalars / "time" / "frames_per_s.csv").write_text("100,100\n200,50\n300,200\n")
+    (scalars / "heldout" / "S.csv").write_text("100,0.25\n200,0.5\n400,0.75\n")
+    assert training_seconds(tmp_path)[1].tolist() == [1.0, 3.0, 3.5]
+    seconds, values = evaluations_in_time(tmp_path, "heldout/S")
+    assert seconds.tolist() == [1.0, 3.0, float("inf")] and values.tolist() == [0.25, 0.5, 0.75]
 
 
 def write_episodes(folder, values_by_metric: dict, run="r"):

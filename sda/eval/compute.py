@@ -23,6 +23,7 @@ from tqdm import tqdm
 from sda.checkpoint import resolve_checkpoint
 from sda.config import EvalConfig
 from sda.eval.agents import AGENTS, TRAINED_AGENTS
+from sda.eval.plots import read_curve
 from sda.eval.runner import read_summary
 from sda.models.loading import load_agent
 from sda.sim.config import make_config
@@ -65,6 +66,17 @@ def training_seconds(folder: Path) -> tuple[np.ndarray, np.ndarray]:
     rows = np.loadtxt(curve, delimiter=",", ndmin=2)
     steps = np.diff(np.concatenate([[0.0], rows[:, 0]]))
     return rows[:, 0], np.cumsum(steps / rows[:, 1])
+
+
+def evaluations_in_time(folder: Path, name: str) -> tuple[np.ndarray, np.ndarray]:
+    """(training seconds, value) of each logged evaluation of curve ``name`` (``heldout/S``):
+    an evaluation made at frame f is timed at the end of the first batch that reached f,
+    by :func:`training_seconds` (the evaluations' own time is not counted)."""
+    frames, elapsed = training_seconds(folder)
+    steps, values = read_curve(folder, name)
+    reached = np.searchsorted(frames, steps)  # index of the first batch at or past each evaluation
+    seconds = np.where(reached < len(frames), elapsed[np.minimum(reached, len(frames) - 1)], np.inf)
+    return seconds, values
 
 
 def training_compute(run) -> dict:
