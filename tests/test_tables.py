@@ -162,3 +162,23 @@ def test_the_scene_table_evaluates_in_the_training_apartments_and_on_the_test_sp
     command = calls[0]
     assert command.index("env.split=test") < command.index("env.split=train")
     assert command[-2:] == ["env.split=train", "env.num_scenes=20"] and "agent=stage1_zero_z" in command
+
+
+def test_a_run_s_wall_time_leaves_out_the_pause_between_a_stop_and_its_resume(tmp_path):
+    """10 min to a SIGTERM checkpoint (the 2 min after the last regular one count: that
+    checkpoint kept them), a 2-hour pause, then 30 min after the resume: 40 min of wall time."""
+    from sda.eval import paper_tables
+    run = tmp_path / "run"
+    (run / "checkpoints").mkdir(parents=True)
+    (run / "checkpoints" / "ckpt_000002048000.pt").touch()
+    (run / "run_info.json").write_text('{"machine": "Some CPU, 2 cores", "threads": 1}')
+    (run / "train.log").write_text(
+        "[2026-01-01 10:00:00,000][x][INFO] - resume=auto: no checkpoint yet, starting fresh\n"
+        "[2026-01-01 10:08:00,000][x][INFO] - checkpoint r/ckpt_000001024000.pt\n"
+        "[2026-01-01 10:10:00,000][x][WARNING] - SIGTERM: checkpoint r/ckpt_000001100000.pt written; stopping\n"
+        "[2026-01-01 10:10:01,000][x][WARNING] - SIGTERM: stopped at a batch boundary\n"
+        "[2026-01-01 12:10:00,000][x][INFO] - resume=auto: continuing from r/ckpt_000001100000.pt\n"
+        "[2026-01-01 12:10:00,500][x][INFO] - resumed from r/ckpt_000001100000.pt at 1100000 frames\n"
+        "[2026-01-01 12:40:00,500][x][INFO] - checkpoint r/ckpt_000002048000.pt\n"
+        "[2026-01-01 12:45:00,000][x][INFO] - held-out evaluation at 2048000 frames: S 0.5\n")
+    assert paper_tables.run_record(run) == "2,048,000 frames in 40 min on Some CPU, 2 cores, 1 thread(s)"

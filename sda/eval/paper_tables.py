@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import subprocess
 import sys
 from dataclasses import dataclass, field, replace
@@ -438,14 +439,20 @@ def render(table: Table, base: Path) -> str:
 
 def run_record(run: Path) -> str:
     """Frames, wall time and machine of a table's run, from its own ``train.log``, CSV log
-    and ``run_info.json``: the wall time runs from the log's first line to its last
-    checkpoint, so pauses and other jobs beside it are in it; the training loop's own time
-    (the sum of its batch times, sda.eval.compute.training_seconds) leaves out start-ups,
-    pauses and checkpoints."""
+    and ``run_info.json``. The wall time adds up, for each start of the run (the log's
+    first line, then each ``resumed from``), the time to the last checkpoint it wrote: a
+    pause between a stop and its resume is left out, other jobs beside the run are in it.
+    The training loop's own time (the sum of its batch times,
+    sda.eval.compute.training_seconds) also leaves out start-ups and checkpoints."""
     info = json.loads((run / "run_info.json").read_text())
     lines = [line for line in (run / "train.log").read_text().splitlines() if line.startswith("[20")]
-    last = [line for line in lines if "checkpoint " in line and line.rstrip().endswith(".pt")][-1]
-    minutes = (stamp(last) - stamp(lines[0])).total_seconds() / 60
+    saved = [i for i, line in enumerate(lines) if re.search(r"checkpoint \S+\.pt\b", line)]
+    starts = [0, *(i for i, line in enumerate(lines) if i and " - resumed from " in line)]
+    seconds = 0.0
+    for start, following in zip(starts, [*starts[1:], len(lines)]):
+        kept = [i for i in saved if start <= i < following]  # what a start left for the next one
+        seconds += (stamp(lines[kept[-1]]) - stamp(lines[start])).total_seconds() if kept else 0.0
+    minutes = seconds / 60
     loop = training_seconds(run)[1]
     in_loop = f" ({loop[-1] / 60:.0f} min in the training loop)" if len(loop) else ""
     return (f"{newest_frames(run):,} frames in {minutes:.0f} min{in_loop} on {info['machine']}, "
