@@ -155,6 +155,12 @@ ZOO = {
     "sda_stage1_budget": table_run("SDA S1, the study's run continued", "budget", "SDA S1, 10.240M",
                                    "39e9226bf8867098c0452c512b2771d6b71e07d43c34606b721d1061616bdc9f",
                                    frames=10_240_000),
+    "scenes20_sda_stage1_paper_frame": table_run("scene repetition: SDA S1, paper frame, 20 apartments", "scenes",
+                                                 "SDA S1 (world frame), 20 apartments, test split",
+                                                 "aba53f8f5be2706bb888cc25029c711b26a82ff539fad469fc7a71a87127995d"),
+    "scenes20_baseline": table_run("scene repetition: Baseline, 20 apartments", "scenes",
+                                   "Baseline, 20 apartments, test split",
+                                   "136535c29b605748aa2bf130b79916a40e122b2d20c5fd7c2a080a76899a16e4"),
     "baseline_hgps": ZooEntry("Baseline (GT hGPS)", "stage1", "baseline_hgps", "results/study/eval_baseline_hgps",
                       "study_hgps", "+exp=baseline_hgps",
                       {

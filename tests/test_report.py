@@ -64,20 +64,36 @@ def test_evaluations_are_timed_by_the_training_batches_before_them(tmp_path):
     assert seconds.tolist() == [1.0, 3.0, float("inf")] and values.tolist() == [0.25, 0.5, 0.75]
 
 
-def write_episodes(folder, values_by_metric: dict, run="r"):
-    """An evaluation of one run whose episodes hold the given values (others 0)."""
+def write_episodes(folder, values_by_metric: dict, run="r", scenes=None):
+    """An evaluation of one run whose episodes hold the given values (others 0), played in
+    the apartments ``scenes`` (no scene_index column without them, as older evaluations)."""
     import csv
 
     from sda.eval.paired import PAIRED_METRICS
     folder.mkdir(parents=True)
     n = len(next(iter(values_by_metric.values())))
+    place = ["scene_index"] if scenes else []
     with open(folder / "episodes.csv", "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=["run", "episode_id", *PAIRED_METRICS])
+        writer = csv.DictWriter(f, fieldnames=["run", "episode_id", *PAIRED_METRICS, *place])
         writer.writeheader()
         for i in range(n):
             writer.writerow({"run": run, "episode_id": float(i),
-                             **{k: values_by_metric.get(k, [0.0] * n)[i] for k in PAIRED_METRICS}})
+                             **{k: values_by_metric.get(k, [0.0] * n)[i] for k in PAIRED_METRICS},
+                             **({"scene_index": scenes[i]} if scenes else {})})
     (folder / "summary.json").write_text("{}")
+
+
+def test_the_paired_test_refuses_episodes_played_in_other_apartments(tmp_path):
+    """Episode ids 0-2 of the test split and of the training apartments are different
+    episodes: pairing them would test noise. The same apartments pair as before."""
+    from sda.eval.paired import paired_rows, read_episodes
+    write_episodes(tmp_path / "test", {"S": [1, 0, 1]}, scenes=[35, 65, 12])
+    write_episodes(tmp_path / "seen", {"S": [0, 0, 1]}, scenes=[8, 12, 3])
+    write_episodes(tmp_path / "again", {"S": [0, 1, 1]}, scenes=[35, 65, 12])
+    with pytest.raises(ValueError, match="episode 0 \\(and 2 more\\) is played in different apartments"):
+        paired_rows(read_episodes(tmp_path / "test"), read_episodes(tmp_path / "seen"))
+    assert {r["metric"]: r for r in paired_rows(read_episodes(tmp_path / "test"),
+                                                read_episodes(tmp_path / "again"))}["S"]["n"] == 3
 
 
 def test_the_paired_test_matches_episodes_and_drops_undefined_pairs(tmp_path, capsys):

@@ -9,7 +9,8 @@ seeds and Welch's t-test over them (``sda.eval.report``).
         "dagger=results/study/eval_sda_stage2_dagger" --run-a results/study/traj20_robot_stage2_boxes_seed1 \
         --run-b results/study/traj20_robot_stage2_dagger_seed1
 
-Episodes are matched by ``episode_id``. An evaluation of several runs (the study's, one
+Episodes are matched by ``episode_id``, and refused where the same id was played in
+another apartment (``scene_index``: evaluations of different splits). An evaluation of several runs (the study's, one
 per row) needs ``--run-a``/``--run-b`` to say which run's episodes to compare. A metric
 that is undefined in an episode (FD when the humanoid was never found) drops that pair.
 """
@@ -42,7 +43,8 @@ def read_episodes(folder: Path, run: str | None = None) -> dict[int, dict]:
     elif len(runs) != 1:
         raise ValueError(f"{folder} holds {len(runs)} runs ({sorted(runs)}); name the one to compare "
                          "(--run-a / --run-b)")
-    return {int(float(r["episode_id"])): {k: float(r[k]) for k in PAIRED_METRICS} for r in rows}
+    place = ("scene_index",) if rows and "scene_index" in rows[0] else ()  # older evaluations lack it
+    return {int(float(r["episode_id"])): {k: float(r[k]) for k in (*PAIRED_METRICS, *place)} for r in rows}
 
 
 def paired_rows(a: dict[int, dict], b: dict[int, dict]) -> list[dict]:
@@ -50,6 +52,12 @@ def paired_rows(a: dict[int, dict], b: dict[int, dict]) -> list[dict]:
     shared = sorted(set(a) & set(b))
     if len(shared) < 2:
         raise ValueError(f"the evaluations share {len(shared)} episode ids; a paired test needs at least 2")
+    places = [(a[i].get("scene_index"), b[i].get("scene_index")) for i in shared]  # None: not recorded
+    elsewhere = [i for i, (x, y) in zip(shared, places) if None not in (x, y) and x != y]
+    if elsewhere:
+        raise ValueError(f"episode {elsewhere[0]} (and {len(elsewhere) - 1} more) is played in different apartments "
+                         "in the two evaluations: they are of different episodes (another split or set of "
+                         "apartments), and a paired test between them means nothing")
     out = []
     for k in PAIRED_METRICS:
         x = np.array([a[i][k] for i in shared])

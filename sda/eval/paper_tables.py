@@ -173,6 +173,7 @@ def budget_rows(until: int = 2 * STUDY_FRAMES) -> tuple[Row, ...]:
     return tuple(rows)
 
 
+STUDY_SCENES = "SDA S1 (world frame), 1,000 apartments, test split"  # the study's traj20_seed0
 SCENES = 20  # training apartments of the scene-repetition runs (+sweep=table_scenes)
 IN_THEM = ("env.split=train", f"env.num_scenes={SCENES}")  # new episodes in those apartments
 
@@ -182,8 +183,8 @@ def scene_rows(where: str, overrides: tuple[str, ...]) -> tuple[Row, ...]:
     Baseline trained on the same apartments, evaluated ``where``."""
     sda = f"SDA S1 (world frame), {SCENES} apartments, {where}"
     suffix = "seen" if overrides else "test"
-    rows = []
-    for label, exp, agent, versus in ((sda, "traj20", "stage1", ""),
+    rows = []  # on the test split, SDA is tested against the study's, trained on 1,000 apartments
+    for label, exp, agent, versus in ((sda, "traj20", "stage1", "" if overrides else STUDY_SCENES),
                                       (f"z = 0, {SCENES} apartments, {where}", "traj20", "stage1_zero_z", sda),
                                       (f"Baseline, {SCENES} apartments, {where}", "baseline", "stage1", sda)):
         name = f"{exp}_scenes{SCENES}_seed0"
@@ -302,10 +303,10 @@ TABLES = {
         "Scene repetition: the world-frame trajectory on 20 training apartments (stage 1)", STUDY_FRAMES,
         f"SDA S1 (world frame), {SCENES} apartments, in them",
         (*scene_rows("in them", IN_THEM), *scene_rows("test split", ()),
-         study_row("SDA S1 (world frame), 1,000 apartments, test split", "eval_paper_frame_stage1", "traj20_seed0",
-                   None),
+         replace(study_row(STUDY_SCENES, "eval_paper_frame_stage1", "traj20_seed0", None),
+                 versus=STUDY_SCENES),  # the test split's own reference: not tested against the seen episodes
          replace(study_row("z = 0, 1,000 apartments, test split", "eval_paper_frame_zero_z", "traj20_seed0", None),
-                 versus="SDA S1 (world frame), 1,000 apartments, test split")),
+                 versus=STUDY_SCENES)),
         "the paper has no such table; it trains on HSSD's 211 scenes",
         ("", f"`+sweep=table_scenes`: the paper-frame SDA (`traj20`, the trajectory in world coordinates) and "
          f"the Baseline trained on the first {SCENES} training apartments of `env=search` "
@@ -327,6 +328,7 @@ def evaluated(row: Row, base: Path) -> bool:
 
 def episodes_of(row: Row, base: Path) -> dict[int, dict]:
     return read_episodes(base / row.evaluation, row.eval_run)
+
 
 
 def frames_needed(row: Row, table: Table) -> int:
@@ -419,7 +421,10 @@ def render(table: Table, base: Path) -> str:
         versus = by_label[row.versus or table.reference]
         if row is versus or not evaluated(versus, base):
             continue
-        paired = {r["metric"]: r for r in paired_rows(episodes, episodes_of(versus, base))}
+        try:
+            paired = {r["metric"]: r for r in paired_rows(episodes, episodes_of(versus, base))}
+        except ValueError as err:
+            raise ValueError(f"table {table.title!r}: row {row.label!r} against {versus.label!r}: {err}") from None
         label = row.label if versus is reference else f"{row.label} vs {versus.label}"
         tests.append(f"| {label} | " + " | ".join(test_cell(paired[m], row, versus, m) for m in METRICS) + " |")
     differences = "difference, the paper's difference, p" if has_paper(table) else "difference, p"
@@ -431,8 +436,9 @@ def render(table: Table, base: Path) -> str:
         if row.run.startswith(TABLE_RUNS) and evaluated(row, base):
             trained.setdefault(row.run, row.label)
     if trained:
-        lines += ["", "Runs trained for this table (wall time from the log's first line to the last checkpoint, "
-                  "other jobs beside it included; the training loop's own time in brackets):", "",
+        lines += ["", "Runs trained for this table (wall time from each start of the run to the last checkpoint "
+                  "it wrote, pauses between a stop and its resume left out, other jobs beside it included; "
+                  "the training loop's own time in brackets):", "",
                   *(f"* {label}: `{run}`, {run_record(base / run)}" for run, label in trained.items())]
     return "\n".join([*lines, *table.notes, ""])
 

@@ -1,0 +1,6 @@
+- env=search
+- +exp=baseline
+- seed=0
+- +sweep=table_scenes
+- resume=auto
+- threads=1

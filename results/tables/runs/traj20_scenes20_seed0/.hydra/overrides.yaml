@@ -1,0 +1,6 @@
+- env=search
+- +exp=traj20
+- seed=0
+- +sweep=table_scenes
+- resume=auto
+- threads=1
