@@ -74,7 +74,8 @@ def table_run(row: str, table: str, label: str, sha256: str, frames: int = 0) ->
     recorded = dict(item.split("=", 1) for item in OmegaConf.load(ROOT / run / ".hydra" / "overrides.yaml"))
     frames = frames or frames_needed(found, TABLES[table])
     return ZooEntry(f"{row} ({frames:,} frames)", found.agent, run.name.removesuffix("_seed0"), found.evaluation,
-                    recorded["+sweep"], f"+exp={recorded['+exp']}", {0: sha256}, runs=str(run.parent),
+                    recorded["+sweep"], " ".join(f"{k}={v}" for k, v in recorded.items() if k in ("+exp", "+noise")),
+                    {0: sha256}, runs=str(run.parent),
                     settings=found.overrides, evaluated=found.checkpoint if found.snapshot else "")
 
 
@@ -161,6 +162,12 @@ ZOO = {
     "scenes20_baseline": table_run("scene repetition: Baseline, 20 apartments", "scenes",
                                    "Baseline, 20 apartments, test split",
                                    "136535c29b605748aa2bf130b79916a40e122b2d20c5fd7c2a080a76899a16e4"),
+    "noise_baseline_depth": table_run("noise: Baseline fine-tuned with depth noise", "noise", "Baseline, depth",
+                                      "66517b0c178992632b4881d0781179621d914f6287884bd7a91bfc076a6c75ec",
+                                      frames=6_144_000),
+    "noise_baseline_bbox": table_run("noise: Baseline fine-tuned with box noise", "noise", "Baseline, bbox",
+                                     "e84f6b15ba0a8ddd531ce75b750204beed2f44658ade86b1bdd182e94aac2b75",
+                                     frames=6_144_000),
     "baseline_hgps": ZooEntry("Baseline (GT hGPS)", "stage1", "baseline_hgps", "results/study/eval_baseline_hgps",
                       "study_hgps", "+exp=baseline_hgps",
                       {
