@@ -168,6 +168,13 @@ ZOO = {
     "noise_baseline_bbox": table_run("noise: Baseline fine-tuned with box noise", "noise", "Baseline, bbox",
                                      "e84f6b15ba0a8ddd531ce75b750204beed2f44658ade86b1bdd182e94aac2b75",
                                      frames=6_144_000),
+    "noise_baseline_actuators": table_run("noise: Baseline fine-tuned with actuator noise", "noise",
+                                          "Baseline, actuators",
+                                          "628ce4da88ee01959c3130725177d9480c302ab5e4d3a84da01f5af8e0821c81",
+                                          frames=6_144_000),
+    "noise_baseline_all": table_run("noise: Baseline fine-tuned with all three noises", "noise", "Baseline, all",
+                                    "84ac419d4a32a2c0e274c13eba94775de22a07eeb85745701f3b443b16220e62",
+                                    frames=6_144_000),
     "baseline_hgps": ZooEntry("Baseline (GT hGPS)", "stage1", "baseline_hgps", "results/study/eval_baseline_hgps",
                       "study_hgps", "+exp=baseline_hgps",
                       {

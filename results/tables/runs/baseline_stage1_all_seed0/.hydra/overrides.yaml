@@ -1,0 +1,7 @@
+- env=search
+- +exp=baseline
+- +noise=all
+- seed=0
+- +sweep=table_noise_baseline
+- resume=auto
+- threads=1
