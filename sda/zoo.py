@@ -27,7 +27,7 @@ from omegaconf import OmegaConf
 
 from sda.checkpoint import resolve_checkpoint
 from sda.config import apply_threads, eval_config, register_configs
-from sda.eval.paper_tables import TABLES, frames_needed
+from sda.eval.paper_tables import NOISE_FRAMES, STUDY_FRAMES, TABLES, frames_needed
 from sda.eval.report import seed_means
 from sda.eval.runner import evaluate as evaluate_config
 from sda.models.loading import LoadedAgent, load_agent, trained_sensors
@@ -152,10 +152,10 @@ ZOO = {
                                  "1a32f6e5867a35aead8414a9bd86afebf941bba64fba3d73f3f7fffd59fed744"),
     "baseline_budget": table_run("Baseline, the study's run continued", "budget", "Baseline, 10.240M",
                                  "354806ac5ef779f4da84669587831fc5d86d0e783b2812a90704a98e26676b98",
-                                 frames=10_240_000),
+                                 frames=2 * STUDY_FRAMES),
     "sda_stage1_budget": table_run("SDA S1, the study's run continued", "budget", "SDA S1, 10.240M",
                                    "39e9226bf8867098c0452c512b2771d6b71e07d43c34606b721d1061616bdc9f",
-                                   frames=10_240_000),
+                                   frames=2 * STUDY_FRAMES),
     "scenes20_sda_stage1_paper_frame": table_run("scene repetition: SDA S1, paper frame, 20 apartments", "scenes",
                                                  "SDA S1 (world frame), 20 apartments, test split",
                                                  "aba53f8f5be2706bb888cc25029c711b26a82ff539fad469fc7a71a87127995d"),
@@ -164,17 +164,17 @@ ZOO = {
                                    "136535c29b605748aa2bf130b79916a40e122b2d20c5fd7c2a080a76899a16e4"),
     "noise_baseline_depth": table_run("noise: Baseline fine-tuned with depth noise", "noise", "Baseline, depth",
                                       "66517b0c178992632b4881d0781179621d914f6287884bd7a91bfc076a6c75ec",
-                                      frames=6_144_000),
+                                      frames=STUDY_FRAMES + NOISE_FRAMES),
     "noise_baseline_bbox": table_run("noise: Baseline fine-tuned with box noise", "noise", "Baseline, bbox",
                                      "e84f6b15ba0a8ddd531ce75b750204beed2f44658ade86b1bdd182e94aac2b75",
-                                     frames=6_144_000),
+                                     frames=STUDY_FRAMES + NOISE_FRAMES),
     "noise_baseline_actuators": table_run("noise: Baseline fine-tuned with actuator noise", "noise",
                                           "Baseline, actuators",
                                           "628ce4da88ee01959c3130725177d9480c302ab5e4d3a84da01f5af8e0821c81",
-                                          frames=6_144_000),
+                                          frames=STUDY_FRAMES + NOISE_FRAMES),
     "noise_baseline_all": table_run("noise: Baseline fine-tuned with all three noises", "noise", "Baseline, all",
                                     "84ac419d4a32a2c0e274c13eba94775de22a07eeb85745701f3b443b16220e62",
-                                    frames=6_144_000),
+                                    frames=STUDY_FRAMES + NOISE_FRAMES),
     "baseline_hgps": ZooEntry("Baseline (GT hGPS)", "stage1", "baseline_hgps", "results/study/eval_baseline_hgps",
                       "study_hgps", "+exp=baseline_hgps",
                       {

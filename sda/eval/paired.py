@@ -10,9 +10,10 @@ seeds and Welch's t-test over them (``sda.eval.report``).
         --run-b results/study/traj20_robot_stage2_dagger_seed1
 
 Episodes are matched by ``episode_id``, and refused where the same id was played in
-another apartment (``scene_index``: evaluations of different splits). An evaluation of several runs (the study's, one
-per row) needs ``--run-a``/``--run-b`` to say which run's episodes to compare. A metric
-that is undefined in an episode (FD when the humanoid was never found) drops that pair.
+another apartment (``scene_index``: evaluations of different splits). An evaluation of
+several runs (the study's, one per row) needs ``--run-a``/``--run-b`` to say which run's
+episodes to compare. A metric that is undefined in an episode (FD when the humanoid was
+never found) drops that pair.
 """
 
 from __future__ import annotations
