@@ -27,7 +27,7 @@ from omegaconf import OmegaConf
 
 from sda.checkpoint import resolve_checkpoint
 from sda.config import apply_threads, eval_config, register_configs
-from sda.eval.paper_tables import NOISE_FRAMES, STUDY_FRAMES, TABLES, frames_needed
+from sda.eval.paper_tables import NOISE_FRAMES, STUDY_FRAMES, STUDY_STAGE2_FRAMES, TABLES, frames_needed
 from sda.eval.report import seed_means
 from sda.eval.runner import evaluate as evaluate_config
 from sda.models.loading import LoadedAgent, load_agent, trained_sensors
@@ -175,6 +175,14 @@ ZOO = {
     "noise_baseline_all": table_run("noise: Baseline fine-tuned with all three noises", "noise", "Baseline, all",
                                     "84ac419d4a32a2c0e274c13eba94775de22a07eeb85745701f3b443b16220e62",
                                     frames=STUDY_FRAMES + NOISE_FRAMES),
+    "noise_sda_depth": table_run("noise: SDA S2's adapter fine-tuned with depth noise, stage 2", "noise",
+                                 "SDA S2, depth",
+                                 "caf9e8945da06b41de8df8106dd7f1c348d06544c6a8831199b135fd9cdda781",
+                                 frames=STUDY_STAGE2_FRAMES + NOISE_FRAMES),
+    "noise_sda_bbox": table_run("noise: SDA S2's adapter fine-tuned with box noise, stage 2", "noise",
+                                "SDA S2, bbox",
+                                "7ac6c389099dda40fdda2dc696d313e71fc66a4872c50d51c6f05d7e8b01f957",
+                                frames=STUDY_STAGE2_FRAMES + NOISE_FRAMES),
     "baseline_hgps": ZooEntry("Baseline (GT hGPS)", "stage1", "baseline_hgps", "results/study/eval_baseline_hgps",
                       "study_hgps", "+exp=baseline_hgps",
                       {

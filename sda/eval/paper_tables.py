@@ -148,6 +148,7 @@ def noise_rows(noise: str) -> tuple[Row, Row]:
 
 STUDY_FRAMES = 5_120_000  # the study's budget; its runs kept a snapshot every SNAPSHOT frames
 SNAPSHOT = 1_024_000
+STUDY_STAGE2_FRAMES = 1_024_000  # the study's stage-2 runs (results/study/*_stage2_seed*), frozen stage 1 beside
 BUDGET_RUNS = {"Baseline": "baseline", "SDA S1": "traj20_robot"}  # label -> the study's exp
 
 
