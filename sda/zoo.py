@@ -79,6 +79,20 @@ def table_run(row: str, table: str, label: str, sha256: str, frames: int = 0) ->
                     settings=found.overrides, evaluated=found.checkpoint if found.snapshot else "")
 
 
+NOISE_WORDS = {"depth": "depth noise", "bbox": "box noise", "actuators": "actuator noise",
+               "all": "all three noises"}
+# the noise table's policies -> what was fine-tuned, and the frames of training before it
+NOISE_TUNED = {"Baseline": ("Baseline", STUDY_FRAMES), "SDA S2": ("SDA S2's adapter", STUDY_STAGE2_FRAMES)}
+
+
+def noise_run(policy: str, noise: str, sha256: str) -> ZooEntry:
+    """The noise table's ``policy`` row fine-tuned ``NOISE_FRAMES`` more with ``noise``: the Baseline's
+    policy (stage 1) or SDA's adapter (stage 2, its policy frozen)."""
+    tuned, before = NOISE_TUNED[policy]
+    return table_run(f"noise: {tuned} fine-tuned with {NOISE_WORDS[noise]}", "noise", f"{policy}, {noise}",
+                     sha256, frames=before + NOISE_FRAMES)
+
+
 ZOO = {
     "baseline": ZooEntry("Baseline", "stage1", "baseline", "results/study/eval_baseline",
                       "study", "+exp=baseline",
@@ -162,27 +176,18 @@ ZOO = {
     "scenes20_baseline": table_run("scene repetition: Baseline, 20 apartments", "scenes",
                                    "Baseline, 20 apartments, test split",
                                    "136535c29b605748aa2bf130b79916a40e122b2d20c5fd7c2a080a76899a16e4"),
-    "noise_baseline_depth": table_run("noise: Baseline fine-tuned with depth noise", "noise", "Baseline, depth",
-                                      "66517b0c178992632b4881d0781179621d914f6287884bd7a91bfc076a6c75ec",
-                                      frames=STUDY_FRAMES + NOISE_FRAMES),
-    "noise_baseline_bbox": table_run("noise: Baseline fine-tuned with box noise", "noise", "Baseline, bbox",
-                                     "e84f6b15ba0a8ddd531ce75b750204beed2f44658ade86b1bdd182e94aac2b75",
-                                     frames=STUDY_FRAMES + NOISE_FRAMES),
-    "noise_baseline_actuators": table_run("noise: Baseline fine-tuned with actuator noise", "noise",
-                                          "Baseline, actuators",
-                                          "628ce4da88ee01959c3130725177d9480c302ab5e4d3a84da01f5af8e0821c81",
-                                          frames=STUDY_FRAMES + NOISE_FRAMES),
-    "noise_baseline_all": table_run("noise: Baseline fine-tuned with all three noises", "noise", "Baseline, all",
-                                    "84ac419d4a32a2c0e274c13eba94775de22a07eeb85745701f3b443b16220e62",
-                                    frames=STUDY_FRAMES + NOISE_FRAMES),
-    "noise_sda_depth": table_run("noise: SDA S2's adapter fine-tuned with depth noise, stage 2", "noise",
-                                 "SDA S2, depth",
-                                 "caf9e8945da06b41de8df8106dd7f1c348d06544c6a8831199b135fd9cdda781",
-                                 frames=STUDY_STAGE2_FRAMES + NOISE_FRAMES),
-    "noise_sda_bbox": table_run("noise: SDA S2's adapter fine-tuned with box noise, stage 2", "noise",
-                                "SDA S2, bbox",
-                                "7ac6c389099dda40fdda2dc696d313e71fc66a4872c50d51c6f05d7e8b01f957",
-                                frames=STUDY_STAGE2_FRAMES + NOISE_FRAMES),
+    "noise_baseline_depth": noise_run("Baseline", "depth",
+                                      "66517b0c178992632b4881d0781179621d914f6287884bd7a91bfc076a6c75ec"),
+    "noise_baseline_bbox": noise_run("Baseline", "bbox",
+                                     "e84f6b15ba0a8ddd531ce75b750204beed2f44658ade86b1bdd182e94aac2b75"),
+    "noise_baseline_actuators": noise_run("Baseline", "actuators",
+                                          "628ce4da88ee01959c3130725177d9480c302ab5e4d3a84da01f5af8e0821c81"),
+    "noise_baseline_all": noise_run("Baseline", "all",
+                                    "84ac419d4a32a2c0e274c13eba94775de22a07eeb85745701f3b443b16220e62"),
+    "noise_sda_depth": noise_run("SDA S2", "depth",
+                                 "caf9e8945da06b41de8df8106dd7f1c348d06544c6a8831199b135fd9cdda781"),
+    "noise_sda_bbox": noise_run("SDA S2", "bbox",
+                                "7ac6c389099dda40fdda2dc696d313e71fc66a4872c50d51c6f05d7e8b01f957"),
     "baseline_hgps": ZooEntry("Baseline (GT hGPS)", "stage1", "baseline_hgps", "results/study/eval_baseline_hgps",
                       "study_hgps", "+exp=baseline_hgps",
                       {
