@@ -188,6 +188,10 @@ ZOO = {
                                  "caf9e8945da06b41de8df8106dd7f1c348d06544c6a8831199b135fd9cdda781"),
     "noise_sda_bbox": noise_run("SDA S2", "bbox",
                                 "7ac6c389099dda40fdda2dc696d313e71fc66a4872c50d51c6f05d7e8b01f957"),
+    "noise_sda_actuators": noise_run("SDA S2", "actuators",
+                                     "cab930f25b3b6d7860c2a7f46cf247a69da084bcc843271bd0c227d50c25208d"),
+    "noise_sda_all": noise_run("SDA S2", "all",
+                               "c0205d0bfacb5b286ecd1b48de56e66fa5b4b34ac6bd109fc87efc951ac0350f"),
     "baseline_hgps": ZooEntry("Baseline (GT hGPS)", "stage1", "baseline_hgps", "results/study/eval_baseline_hgps",
                       "study_hgps", "+exp=baseline_hgps",
                       {

@@ -1,0 +1,7 @@
+- env=search
+- +exp=traj20_robot
+- +noise=all
+- seed=0
+- +sweep=table_noise_sda
+- resume=auto
+- threads=1
