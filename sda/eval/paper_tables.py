@@ -331,7 +331,6 @@ def episodes_of(row: Row, base: Path) -> dict[int, dict]:
     return read_episodes(base / row.evaluation, row.eval_run)
 
 
-
 def frames_needed(row: Row, table: Table) -> int:
     """The frames a row's own run must reach before it can be evaluated."""
     return row.snapshot or row.frames or table.budget
