@@ -264,16 +264,30 @@ def table() -> str:
     return "\n".join(lines) + "\n"
 
 
+def summary() -> str:
+    """The README's short zoo table: the names of the main comparison's policies (the
+    ``study*`` sweeps; the README's results table above it has their metrics), then how
+    many more policies the paper tables add (``table()`` lists them all, with metrics)."""
+    lines = ["| name | agent | seeds | row | trained by |", "|---|---|---|---|---|"]
+    study = {name: item for name, item in ZOO.items() if item.sweep.startswith("study")}
+    for name, item in study.items():
+        lines.append(f"| `{name}` | {item.agent} | {len(item.sha256)} | {item.row} "
+                     f"| `+sweep={item.sweep}` ({item.overrides}) |")
+    lines += ["", f"and {len(ZOO) - len(study)} policies of the paper's other tables (seed 0 each): "
+              "`python -m sda.zoo list` lists every policy with its metrics."]
+    return "\n".join(lines) + "\n"
+
+
 README_START, README_END = "<!-- zoo: python -m sda.zoo list --write writes this block -->", "<!-- zoo end -->"
 
 
 def write_tables() -> None:
-    """The zoo table into ``results/zoo.md`` (the docs include it) and the README's block."""
-    text = table()
-    (ROOT / "results" / "zoo.md").write_text(text)
+    """The whole zoo table into ``results/zoo.md`` (the docs include it) and ``summary()``
+    into the README's block."""
+    (ROOT / "results" / "zoo.md").write_text(table())
     readme = ROOT / "README.md"
     head, rest = readme.read_text().split(README_START, 1)
-    readme.write_text(head + README_START + "\n" + text + README_END + rest.split(README_END, 1)[1])
+    readme.write_text(head + README_START + "\n" + summary() + README_END + rest.split(README_END, 1)[1])
 
 
 def main(argv=None):
@@ -281,7 +295,7 @@ def main(argv=None):
     commands = parser.add_subparsers(dest="command", required=True)
     listing = commands.add_parser("list", help="every policy and seed, with the metrics of its committed evaluation")
     listing.add_argument("--write", action="store_true",
-                         help="also write the table to results/zoo.md and the README's zoo block")
+                         help="also write the table to results/zoo.md and its summary to the README's zoo block")
     run = commands.add_parser("eval", help="evaluate one policy's seed on test episodes of env=search")
     run.add_argument("name", choices=sorted(ZOO))
     run.add_argument("--seed", type=int, default=0)

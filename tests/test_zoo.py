@@ -67,4 +67,13 @@ def test_a_table_policy_is_evaluated_with_its_table_s_settings(monkeypatch):
 def test_the_readme_and_docs_zoo_tables_are_generated_from_the_list():
     readme = (zoo.ROOT / "README.md").read_text()
     block = readme.split(zoo.README_START + "\n", 1)[1].split(zoo.README_END, 1)[0]
-    assert block == zoo.table() == (zoo.ROOT / "results" / "zoo.md").read_text()
+    assert block == zoo.summary()
+    assert zoo.table() == (zoo.ROOT / "results" / "zoo.md").read_text()
+
+
+def test_the_readme_summary_names_the_study_policies_and_counts_the_rest():
+    summary = zoo.summary()
+    assert "| `sda_stage1` | stage1 | 3 | SDA S1 (GT traj) |" in summary
+    assert "| `traj1_robot` |" not in summary  # a paper-table policy: counted, not listed
+    tables = sum(not item.sweep.startswith("study") for item in zoo.ZOO.values())
+    assert tables > 0 and f"and {tables} policies of the paper's other tables" in summary
