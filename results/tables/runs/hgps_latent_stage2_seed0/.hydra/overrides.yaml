@@ -1,0 +1,6 @@
+- env=search
+- +exp=hgps_latent
+- seed=0
+- +sweep=table_stage2
+- resume=auto
+- threads=1

@@ -1,0 +1,6 @@
+- env=search
+- +exp=traj20_robot_transformer
+- seed=0
+- +sweep=table_stage2
+- resume=auto
+- threads=1
