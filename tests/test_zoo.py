@@ -15,7 +15,7 @@ def test_the_zoo_lists_every_committed_policy_with_its_metrics(capsys):
         for seed in item.sha256:
             means = item.metrics(seed)
             assert f"| `{name}` | {seed} | {item.agent} | {item.row} | {means['S']:.2f} | {means['SPS']:.2f} |" in out
-    assert sum(len(item.sha256) for item in zoo.ZOO.values()) == 50  # every finished run of the study and tables
+    assert sum(len(item.sha256) for item in zoo.ZOO.values()) == 51  # every finished run of the study and tables
 
 
 def test_every_zoo_checkpoint_matches_its_sha256_and_bad_names_are_refused(tmp_path, monkeypatch):

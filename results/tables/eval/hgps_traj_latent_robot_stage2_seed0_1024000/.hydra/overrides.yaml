@@ -1,0 +1,12 @@
+- agent=stage2
+- checkpoints=[results/tables/runs/hgps_traj_latent_robot_stage2_seed0]
+- +env=search
+- env.split=test
+- episodes=100
+- num_envs=10
+- progress=false
+- env.cameras=[arm]
+- env.depth_width=32
+- env.depth_height=24
+- env.hfov_deg=90.0
+- env.max_depth=10.0

@@ -1,0 +1,6 @@
+- env=search
+- +exp=hgps_traj_latent_robot
+- seed=0
+- +sweep=table_stage2
+- resume=auto
+- threads=1
