@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# A short prepared check of the GPU path (issue 12): a few batches of stage 1 (float32, then
+# A short prepared check of the GPU path: a few batches of stage 1 (float32, then
 # with the bfloat16 CNN) and of stage 2 with the networks on DEVICE (default cuda; the
 # simulation stays on the CPU), then an evaluation, printing frames/s. Under 5 minutes on
-# one GPU; DEVICE=cpu runs it here.
+# one GPU; DEVICE=cpu runs the same steps on a machine without one.
 #   bash scripts/gpu_check.sh            # on a GPU machine
 #   DEVICE=cpu bash scripts/gpu_check.sh # the same steps on the CPU
 set -euo pipefail
