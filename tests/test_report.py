@@ -6,6 +6,7 @@ import pytest
 
 from sda.eval.compute import evaluations_in_time, latency_ms, parameter_count, training_compute, training_seconds
 from sda.eval.report import main, parse_row, report
+from sda.eval.tables import welch
 from sda.models.loading import load_agent
 
 
@@ -33,6 +34,10 @@ def test_the_report_tests_each_row_against_the_reference_and_prints_the_paper(tm
     assert "| SDA S2 (paper) | 0.91 | 0.45 | 0.39 | 0.57 |" in text  # published means: no spread, no count
     main([f"Baseline={base}", f"SDA S2={sda}", "--reference", "Baseline", "--format", "latex"])
     assert r"\begin{tabular}" in capsys.readouterr().out
+    main([f"Baseline={base}", f"Other={close}", "--reference", "Baseline", "--p-values"])
+    p_values = capsys.readouterr().out.split("| method | S |", 1)[1].splitlines()
+    expected = welch([0.40, 0.60, 0.51], [0.50, 0.52, 0.48])[1]  # S of Other against Baseline
+    assert p_values[2].startswith(f"| Other | {expected:.2g} |") and expected > 0.05
     with pytest.raises(FileNotFoundError, match="summary.json does not exist"):
         parse_row(f"X={tmp_path / 'nothing'}")
     with pytest.raises(ValueError, match="NAME=EVAL_DIR"):

@@ -2,8 +2,9 @@ import math
 
 import numpy as np
 import pytest
+from scipy import stats
 
-from sda.eval.tables import comparison_table, metrics_table, welch
+from sda.eval.tables import comparison_table, metrics_table, p_value_table, welch
 
 
 def test_welch_matches_the_formula():
@@ -37,6 +38,17 @@ def test_comparison_table_marks_only_significant_rows():
     single = comparison_table({"Baseline": seeds([0.5, 0.52]), "New": seeds([0.9])}, "Baseline", metrics=("S",),
                               seed_counts=False).splitlines()
     assert single[0] == "| method | S |" and single[3] == "| New | 0.90 |"
+
+
+def test_p_value_table_gives_welch_p_per_row_and_n_a_for_one_seed():
+    """Each row's p is Welch's test of its seeds' means against the reference's."""
+    methods = {"Baseline": seeds([0.50, 0.52, 0.48]), "SDA": seeds([0.80, 0.82, 0.79]), "New": seeds([0.9])}
+    lines = p_value_table(methods, "Baseline", metrics=("S",)).splitlines()
+    expected = stats.ttest_ind([0.80, 0.82, 0.79], [0.50, 0.52, 0.48], equal_var=False).pvalue
+    assert lines[0] == "| method | S |"
+    assert lines[2] == f"| SDA | {expected:.2g} |" and expected < 1e-4
+    assert lines[3] == "| New | n/a |"  # one seed: no spread to test
+    assert not any(line.startswith("| Baseline |") for line in lines)
 
 
 def test_comparison_table_errors():

@@ -1,11 +1,12 @@
 """The report command: evaluation outputs -> the paper's table layout.
 
     python -m sda.eval.report "Baseline=outputs/eval_baseline" "SDA S2=outputs/eval_s2" \\
-        --reference Baseline [--format latex] [--paper table1] [--compute]
+        --reference Baseline [--format latex] [--paper table1] [--compute] [--p-values]
 
 Each ``NAME=DIR`` is one row: an ``evaluate.py`` output directory (its ``summary.json``
 holds one mean per training seed). A cell is the mean ± std over training seeds; a ``*``
-marks a significant difference from the reference row (Welch's t-test, p < 0.05). With
+marks a significant difference from the reference row (Welch's t-test, p < 0.05;
+``--p-values`` prints the p-values themselves, in Markdown). With
 ``--paper table1`` the paper's published row of the same name is printed under ours;
 ``--compute`` adds each agent's parameter count, its single-step CPU latency at batch 1
 (median and p95, threads stated) and the training compute behind its checkpoints
@@ -18,7 +19,7 @@ import argparse
 from pathlib import Path
 
 from sda.eval.runner import read_summary
-from sda.eval.tables import TABLE_METRICS, comparison_table
+from sda.eval.tables import TABLE_METRICS, comparison_table, p_value_table
 
 # The paper's Table 1 (ICLR 2025), mean over training seeds as published (ES of the
 # Heuristic Expert not given). Rows: the names this report matches against.
@@ -86,10 +87,12 @@ def paper_rows(table: str, names) -> dict[str, list[dict]]:
 
 
 def report(rows: dict[str, Path], reference: str, fmt: str = "markdown", paper: str | None = None,
-           compute: bool = False) -> str:
+           compute: bool = False, p_values: bool = False) -> str:
     check_comparable(rows)
     methods = {name: seed_summaries(folder) for name, folder in rows.items()}
     out = [comparison_table(methods, reference, fmt=fmt)]
+    if p_values:
+        out.append("\n" + p_value_table(methods, reference))
     if paper:
         published = paper_rows(paper, rows)
         if published:
@@ -109,12 +112,13 @@ def main(argv=None):
     parser.add_argument("--format", default="markdown", choices=("markdown", "latex"))
     parser.add_argument("--paper", choices=sorted(PAPER_TABLES), help="print the paper's published rows too")
     parser.add_argument("--compute", action="store_true", help="parameters, latency and training compute")
+    parser.add_argument("--p-values", action="store_true", help="Welch's p-value of every row and metric (Markdown)")
     args = parser.parse_args(argv)
     try:
         rows = parse_rows(args.rows)
         if args.reference not in rows:
             parser.error(f"--reference {args.reference!r} is not one of the rows {sorted(rows)}")
-        print(report(rows, args.reference, args.format, args.paper, args.compute))
+        print(report(rows, args.reference, args.format, args.paper, args.compute, args.p_values))
     except (ValueError, FileNotFoundError) as err:
         parser.exit(2, f"{parser.prog}: error: {err}\n")
 

@@ -40,6 +40,23 @@ def welch(a, b) -> tuple[float, float]:
     return float(result.statistic), float(result.pvalue)
 
 
+def p_value_table(methods: dict[str, list[dict]], reference: str, metrics=TABLE_METRICS) -> str:
+    """Welch's two-sided p-value of every row against ``reference``, per metric, over the
+    rows' per-seed means (Markdown): the numbers behind ``comparison_table``'s marks. A row
+    or reference with fewer than two seeds has no spread to test ("n/a")."""
+    ref = methods[reference]
+    lines = ["| method | " + " | ".join(metrics) + " |", "|---|" + "---|" * len(metrics)]
+    for name, seeds in methods.items():
+        if name == reference:
+            continue
+        cells = []
+        for k in metrics:
+            a, b = _finite([s[k] for s in seeds]), _finite([s[k] for s in ref])
+            cells.append(f"{welch(a, b)[1]:.2g}" if len(a) > 1 and len(b) > 1 else "n/a")
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + f"\n\n(Welch's t-test against {reference} over training seeds, two-sided p)"
+
+
 def _seeds_cell(values: np.ndarray) -> str:
     if not len(values):
         return "n/a"
