@@ -1,0 +1,13 @@
+- agent=stage1
+- checkpoints=[results/tables/runs/traj20_robot_transformer_seed0,results/tables/runs/traj20_robot_transformer_seed1]
+- +env=search
+- env.split=test
+- episodes=100
+- num_envs=10
+- progress=false
+- threads=1
+- env.cameras=[arm]
+- env.depth_width=32
+- env.depth_height=24
+- env.hfov_deg=90.0
+- env.max_depth=10.0
