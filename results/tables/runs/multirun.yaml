@@ -5,13 +5,24 @@ hydra:
     dir: results/tables/runs
     subdir: ${exp_name}_seed${seed}
   launcher:
-    _target_: hydra._internal.core_plugins.basic_launcher.BasicLauncher
+    _target_: hydra_plugins.hydra_joblib_launcher.joblib_launcher.JoblibLauncher
+    n_jobs: 2
+    backend: null
+    prefer: processes
+    require: null
+    verbose: 0
+    timeout: null
+    pre_dispatch: 2*n_jobs
+    batch_size: auto
+    temp_folder: null
+    max_nbytes: null
+    mmap_mode: r
   sweeper:
     _target_: hydra._internal.core_plugins.basic_sweeper.BasicSweeper
     max_batch_size: null
     params:
       env: search
-      +exp: baseline_hgps,hgps_traj_robot,hgps_latent,hgps_traj_latent_robot
+      +exp: traj1_robot,traj5_robot,traj50_robot,traj20_robot_transformer,traj20_robot
       seed: '0'
   help:
     app_name: sda-train
@@ -107,15 +118,18 @@ hydra:
   output_subdir: .hydra
   overrides:
     hydra:
+    - hydra/launcher=local
     - hydra.mode=MULTIRUN
     task:
-    - +sweep=table_privileged
+    - +sweep=table_traj
     - resume=auto
     - threads=1
+    - +exp=traj20_robot_transformer,traj20_robot
+    - seed=2
   job:
     name: train
     chdir: null
-    override_dirname: +sweep=table_privileged,resume=auto,threads=1
+    override_dirname: +exp=traj20_robot_transformer,traj20_robot,+sweep=table_traj,resume=auto,seed=2,threads=1
     id: ???
     num: ???
     config_name: config
@@ -142,7 +156,7 @@ hydra:
       provider: schema
     output_dir: ???
     choices:
-      sweep: table_privileged
+      sweep: table_traj
       logger: offline
       algo: ppo
       model: sda
@@ -154,7 +168,7 @@ hydra:
       hydra/hydra_help: default
       hydra/help: default
       hydra/sweeper: basic
-      hydra/launcher: basic
+      hydra/launcher: local
       hydra/output: default
   verbose: false
 exp_name: default
@@ -168,7 +182,7 @@ eval_episodes: 8
 eval_video_steps: 250
 snapshot_every: 0
 resume: auto
-seed: 0
+seed: 2
 device: cpu
 threads: 1
 env:
@@ -240,11 +254,13 @@ model:
   traj_encoder: mlp
   latent_dim: 128
   traj_hidden: 256
+  perception: small
   cnn_channels: 8
   perception_dim: 128
   cnn_precision: float32
   core: lstm
   hidden_size: 256
+  core_layers: 1
   proximity: false
   proximity_coef: 0.1
 algo:
