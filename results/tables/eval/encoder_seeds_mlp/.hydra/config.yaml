@@ -60,6 +60,7 @@ agent: stage1
 checkpoints:
 - results/tables/runs/traj20_robot_seed0
 - results/tables/runs/traj20_robot_seed1
+- results/tables/runs/traj20_robot_seed2
 seeds:
 - 0
 episodes: 100

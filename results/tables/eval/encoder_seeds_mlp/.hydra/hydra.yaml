@@ -106,7 +106,6 @@ hydra:
     - hydra.mode=RUN
     task:
     - agent=stage1
-    - checkpoints=[results/tables/runs/traj20_robot_seed0,results/tables/runs/traj20_robot_seed1]
     - +env=search
     - env.split=test
     - episodes=100
@@ -118,10 +117,11 @@ hydra:
     - env.depth_height=24
     - env.hfov_deg=90.0
     - env.max_depth=10.0
+    - checkpoints=[results/tables/runs/traj20_robot_seed0,results/tables/runs/traj20_robot_seed1,results/tables/runs/traj20_robot_seed2]
   job:
     name: evaluate
     chdir: null
-    override_dirname: +env=search,agent=stage1,checkpoints=[results/tables/runs/traj20_robot_seed0,results/tables/runs/traj20_robot_seed1],env.cameras=[arm],env.depth_height=24,env.depth_width=32,env.hfov_deg=90.0,env.max_depth=10.0,env.split=test,episodes=100,num_envs=10,progress=false,threads=1
+    override_dirname: +env=search,agent=stage1,checkpoints=[results/tables/runs/traj20_robot_seed0,results/tables/runs/traj20_robot_seed1,results/tables/runs/traj20_robot_seed2],env.cameras=[arm],env.depth_height=24,env.depth_width=32,env.hfov_deg=90.0,env.max_depth=10.0,env.split=test,episodes=100,num_envs=10,progress=false,threads=1
     id: ???
     num: ???
     config_name: evaluate

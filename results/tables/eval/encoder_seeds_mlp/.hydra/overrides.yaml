@@ -1,5 +1,4 @@
 - agent=stage1
-- checkpoints=[results/tables/runs/traj20_robot_seed0,results/tables/runs/traj20_robot_seed1]
 - +env=search
 - env.split=test
 - episodes=100
@@ -11,3 +10,4 @@
 - env.depth_height=24
 - env.hfov_deg=90.0
 - env.max_depth=10.0
+- checkpoints=[results/tables/runs/traj20_robot_seed0,results/tables/runs/traj20_robot_seed1,results/tables/runs/traj20_robot_seed2]

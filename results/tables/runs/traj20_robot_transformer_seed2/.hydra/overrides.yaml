@@ -1,0 +1,6 @@
+- env=search
+- +exp=traj20_robot_transformer
+- seed=2
+- +sweep=table_traj
+- resume=auto
+- threads=1
