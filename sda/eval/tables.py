@@ -40,6 +40,13 @@ def welch(a, b) -> tuple[float, float]:
     return float(result.statistic), float(result.pvalue)
 
 
+def seed_p_value(seeds: list[dict], reference: list[dict], metric: str) -> float | None:
+    """Welch's p of ``metric`` over two rows' per-seed means; None where either row has
+    fewer than two finite values (no spread to test)."""
+    a, b = _finite([s[metric] for s in seeds]), _finite([s[metric] for s in reference])
+    return welch(a, b)[1] if len(a) > 1 and len(b) > 1 else None
+
+
 def p_value_table(methods: dict[str, list[dict]], reference: str, metrics=TABLE_METRICS) -> str:
     """Welch's two-sided p-value of every row against ``reference``, per metric, over the
     rows' per-seed means (Markdown): the numbers behind ``comparison_table``'s marks. A row
@@ -49,10 +56,7 @@ def p_value_table(methods: dict[str, list[dict]], reference: str, metrics=TABLE_
     for name, seeds in methods.items():
         if name == reference:
             continue
-        cells = []
-        for k in metrics:
-            a, b = _finite([s[k] for s in seeds]), _finite([s[k] for s in ref])
-            cells.append(f"{welch(a, b)[1]:.2g}" if len(a) > 1 and len(b) > 1 else "n/a")
+        cells = [("n/a" if p is None else f"{p:.2g}") for p in (seed_p_value(seeds, ref, k) for k in metrics)]
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + f"\n\n(Welch's t-test against {reference} over training seeds, two-sided p)"
 
@@ -77,12 +81,10 @@ def comparison_table(methods: dict[str, list[dict]], reference: str, metrics=TAB
     for name, seeds in methods.items():
         cells = [str(len(seeds))] if seed_counts else []
         for k in metrics:
-            v = _finite([s[k] for s in seeds])
-            cell = _seeds_cell(v)
-            if name != reference and len(v) > 1:
-                _, p = welch(v, [s[k] for s in ref])
-                if p < alpha:
-                    cell += "*" if fmt == "markdown" else "^{*}"
+            cell = _seeds_cell(_finite([s[k] for s in seeds]))
+            p = None if name == reference else seed_p_value(seeds, ref, k)
+            if p is not None and p < alpha:
+                cell += "*" if fmt == "markdown" else "^{*}"
             cells.append(cell)
         rows.append((name, cells))
     columns = (["seeds"] if seed_counts else []) + list(metrics)
