@@ -15,7 +15,7 @@ steps per batch, a checkpoint every quarter):
   overlapped2  the same with algo.workers=2
   one_fp32     one with model.cnn_precision=float32 (``one`` runs the default, auto)
   *_bf16       the row before the suffix with model.cnn_precision=bfloat16 (the perception
-               CNN under bfloat16 autocast: pays on CPUs with AMX/AVX512-BF16), and for
+               CNN under bfloat16 autocast: pays on CPUs with AMX), and for
                stage2_bf16 also stage2.adapter_precision=bfloat16
   distributed  algo.collector=distributed algo.workers=2: TorchRL's DistributedCollector
   ddp          torchrun --nproc_per_node=2: two DD-PPO ranks (gloo), half the cores each
@@ -89,6 +89,21 @@ def timed(cmd: list[str]) -> float:
     return time.perf_counter() - start
 
 
+def row_overrides(name: str, args, tmp: str) -> list[str]:
+    """The train.py overrides of one row; a stage-2 row first trains its tiny stage-1 run
+    (untimed, once per row), sharing the row's model settings."""
+    launcher, overrides = ROWS[name]
+    if args.threads and launcher is TRAIN:
+        overrides = [f"threads={args.threads}" if o.startswith("threads=") else o for o in overrides]
+    if name.startswith("stage2"):
+        stage1 = Path(tmp) / f"{name}_stage1"
+        if not stage1.is_dir():
+            timed([*TRAIN, f"+exp={args.exp}", "logger=csv", "total_frames=2048", "checkpoint_every=2048",
+                   *args.overrides, *[o for o in overrides if o != "stage=2"], f"hydra.run.dir={stage1}"])
+        overrides = [*overrides, f"stage1_checkpoint={stage1}"]
+    return overrides
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--frames", type=int, default=40960, help="frames per row (a multiple of 8,192)")
@@ -96,12 +111,16 @@ def main():
     parser.add_argument("--exp", default="traj20", help="the conf/exp row every run trains (stage2 needs a latent)")
     parser.add_argument("--threads", type=int, default=None,
                         help="torch threads of the one-process rows (default: every core; the study's lanes use 1)")
+    parser.add_argument("--repeat", type=int, default=1,
+                        help="runs of each row, interleaved; the table gives min / median / max")
     parser.add_argument("overrides", nargs="*", help="train.py overrides given to every row")
     args = parser.parse_args()
     rows = args.only.split(",")
     unknown = sorted(set(rows) - set(ROWS))
     if unknown:
         parser.error(f"unknown rows {unknown}; choose from {list(ROWS)}")
+    if args.repeat < 1:
+        parser.error(f"--repeat {args.repeat}: give at least 1")
     if not (ROOT / "conf" / "exp" / f"{args.exp}.yaml").is_file():
         parser.error(f"--exp {args.exp}: no conf/exp/{args.exp}.yaml")
     common = [f"+exp={args.exp}", "logger=csv", "logger.progress=false", f"total_frames={args.frames}",
@@ -111,24 +130,23 @@ def main():
           f"model.cnn_precision=auto computes in {auto}; "
           f"ATEN_CPU_CAPABILITY={os.environ.get('ATEN_CPU_CAPABILITY', '')} "
           f"ONEDNN_MAX_CPU_ISA={os.environ.get('ONEDNN_MAX_CPU_ISA', '')}", flush=True)
-    fps, used = {}, {}
+    runs, used = {name: [] for name in rows}, {}
     with tempfile.TemporaryDirectory() as tmp:
-        for name in rows:
-            launcher, overrides = ROWS[name]
-            if args.threads and launcher is TRAIN:
-                overrides = [f"threads={args.threads}" if o.startswith("threads=") else o for o in overrides]
-            if name.startswith("stage2"):  # its stage-1 run shares the row's model settings
-                stage1 = f"{tmp}/{name}_stage1"
-                timed([*TRAIN, f"+exp={args.exp}", "logger=csv", "total_frames=2048", "checkpoint_every=2048",
-                       *args.overrides, *[o for o in overrides if o != "stage=2"], f"hydra.run.dir={stage1}"])
-                overrides = [*overrides, f"stage1_checkpoint={stage1}"]
-            used[name] = overrides
-            seconds = timed([*launcher, *common, *overrides, f"hydra.run.dir={tmp}/{name}"])
-            fps[name] = args.frames / seconds
-            ratio = f" = {fps[name] / fps['one']:.2f} x one" if "one" in fps and name != "one" else ""
-            collect, train = in_loop_ms(Path(tmp) / name)
-            print(f"{name:12s} {fps[name]:7.0f} frames/s ({seconds:.1f} s wall){ratio}; per batch in the loop: "
-                  f"collect {collect:.0f} ms, train {train:.0f} ms  [{' '.join(overrides)}]", flush=True)
+        for repeat in range(args.repeat):  # rows interleaved, so a drift of the machine touches each alike
+            for name in rows:
+                used[name] = row_overrides(name, args, tmp)
+                run_dir = Path(tmp) / f"{name}_{repeat}"
+                seconds = timed([*ROWS[name][0], *common, *used[name], f"hydra.run.dir={run_dir}"])
+                runs[name].append(args.frames / seconds)
+                collect, train = in_loop_ms(run_dir)
+                print(f"{name:12s} run {repeat + 1}/{args.repeat}: {runs[name][-1]:7.0f} frames/s ({seconds:.1f} s "
+                      f"wall); per batch in the loop: collect {collect:.0f} ms, train {train:.0f} ms  "
+                      f"[{' '.join(used[name])}]", flush=True)
+    fps = {name: float(np.median(values)) for name, values in runs.items()}
+    for name, values in runs.items():
+        ratio = f" = {fps[name] / fps['one']:.2f} x one" if "one" in fps and name != "one" else ""
+        print(f"{name:12s} median {fps[name]:7.0f} frames/s (min {min(values):.0f}, max {max(values):.0f}, "
+              f"{len(values)} runs){ratio}")
     print(f"{args.frames} frames per row of +exp={args.exp} {' '.join(args.overrides)}, {CORES} cores")
     stage1_rows = {name: value for name, value in fps.items() if not name.startswith("stage2")}
     if len(stage1_rows) > 1:

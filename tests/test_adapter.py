@@ -34,7 +34,7 @@ def test_a_bfloat16_adapter_keeps_float32_weights_and_z_hat():
     table is refused by the config."""
     from sda.models.config import Stage2Config
     torch.manual_seed(0)
-    exact = Adapter(20, feature_dim=32, latent_dim=16, width=32, depth=2)
+    exact = Adapter(20, feature_dim=32, latent_dim=16, width=32, depth=2, precision="float32")
     fast = Adapter(20, feature_dim=32, latent_dim=16, width=32, depth=2, precision="bfloat16")
     fast.load_state_dict(exact.state_dict())
     feats, acts = torch.rand(64, 20, 32), torch.rand(64, 20, 2)

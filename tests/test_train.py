@@ -31,7 +31,7 @@ def test_one_trunk_pass_gives_the_gradients_of_separate_actor_critic_and_proximi
     from torchrl.objectives import ClipPPOLoss
 
     from sda.models.policy import proximity_loss
-    model = ModelConfig(**SMALL_MODEL, privileged="none", proximity=True)
+    model = ModelConfig(**SMALL_MODEL, privileged="none", proximity=True, cnn_precision="float32")  # exact sums
     t = trainer(tmp_path, model=model)
     collector = t.make_collector()
     data = next(iter(collector))
@@ -119,7 +119,7 @@ def test_the_cnn_runs_channels_last_only_under_autograd():
     layout, and the weights and their gradients stay contiguous (distributed sends)."""
     from sda.models.encoders import PerceptionEncoder
     torch.manual_seed(0)
-    encoder = PerceptionEncoder(cameras=1, height=24, width=32, channels=8, out_dim=16)
+    encoder = PerceptionEncoder(cameras=1, height=24, width=32, channels=8, out_dim=16, precision="float32")
     depth, bbox = torch.rand(6, 1, 24, 32), torch.rand(6, 1, 5)
     layouts = []
     encoder.cnn[2].register_forward_hook(lambda m, i, out: layouts.append(
@@ -141,7 +141,7 @@ def test_bfloat16_cnn_precision_keeps_float32_weights_and_features():
     float32 weights; a name outside the table is refused by the config."""
     from sda.models.encoders import PerceptionEncoder
     torch.manual_seed(0)
-    exact = PerceptionEncoder(cameras=2, height=24, width=32, channels=8, out_dim=16)
+    exact = PerceptionEncoder(cameras=2, height=24, width=32, channels=8, out_dim=16, precision="float32")
     fast = PerceptionEncoder(cameras=2, height=24, width=32, channels=8, out_dim=16, precision="bfloat16")
     fast.load_state_dict(exact.state_dict())
     depth, bbox = torch.rand(6, 2, 24, 32), torch.rand(6, 2, 5)
@@ -264,22 +264,62 @@ def test_checkpoints_store_the_config_that_was_built(tmp_path):
     assert saved["transforms"]["traj_length"] == 5 and saved["env"]["max_steps"] == 40
 
 
-def test_auto_precision_is_bfloat16_only_where_the_device_computes_it_natively(monkeypatch):
-    """model.cnn_precision=auto: bfloat16 on a CPU with native bfloat16 (AMX / AVX512-BF16)
-    that oneDNN may use, float32 on an AVX2 CPU, whatever this machine is."""
+# (AMX tiles, oneDNN bfloat16, torch's CPU capability) of each CPU class, faked
+FAKE_CPUS = {"AVX2": (False, False, "AVX2"), "AVX512": (False, False, "AVX512"),
+             "AVX512-BF16": (False, True, "AVX512"), "AMX": (True, True, "AVX512")}
+
+
+@pytest.mark.parametrize("cpu, isa, override, expected", [
+    ("AVX2", "ALL", "", None), ("AVX512", "ALL", "", None), ("AVX512-BF16", "ALL", "", None),
+    ("AMX", "ALL", "", torch.bfloat16), ("AMX", "AVX512_CORE_AMX", "", torch.bfloat16),
+    ("AMX", "AVX512_CORE_BF16", "", None), ("AMX", "AVX2", "", None),
+    ("AVX2", "ALL", "bfloat16", torch.bfloat16), ("AMX", "ALL", "float32", None)])
+def test_auto_precision_is_bfloat16_only_on_amx_cpus_whatever_this_machine_is(monkeypatch, cpu, isa, override,
+                                                                             expected):
+    """model.cnn_precision=auto on a faked CPU of each class: bfloat16 only with AMX that
+    oneDNN may use (ONEDNN_MAX_CPU_ISA below AMX rules it out); AVX512-BF16 without AMX
+    stays float32 (measured no faster); SDA_AUTO_PRECISION overrides the choice."""
     from sda.models import encoders
-    for bf16, capability, isa, expected in [(True, "AVX512", "ALL", torch.bfloat16), (False, "AVX2", "ALL", None),
-                                            (True, "AVX2", "ALL", None), (True, "AVX512", "AVX2", None),
-                                            (True, "AVX512", "AVX512_CORE_AMX", torch.bfloat16)]:
-        encoders.native_bfloat16.cache_clear()
-        monkeypatch.setattr(torch.ops.mkldnn, "_is_mkldnn_bf16_supported", lambda bf16=bf16: bf16)
-        monkeypatch.setattr(torch.backends.cpu, "get_cpu_capability", lambda capability=capability: capability)
-        monkeypatch.setenv("ONEDNN_MAX_CPU_ISA", isa)
-        assert encoders.compute_dtype("auto", torch.device("cpu")) == expected, (bf16, capability, isa)
-    assert encoders.compute_dtype("float32", torch.device("cpu")) is None
-    assert encoders.compute_dtype("bfloat16", torch.device("cpu")) == torch.bfloat16
-    encoders.native_bfloat16.cache_clear()
+    amx, bf16, capability = FAKE_CPUS[cpu]
+    monkeypatch.setattr(torch.cpu, "_is_amx_tile_supported", lambda: amx)
+    monkeypatch.setattr(torch.ops.mkldnn, "_is_mkldnn_bf16_supported", lambda: bf16)
+    monkeypatch.setattr(torch.backends.cpu, "get_cpu_capability", lambda: capability)
+    monkeypatch.setenv("ONEDNN_MAX_CPU_ISA", isa)
+    monkeypatch.setenv(encoders.AUTO_OVERRIDE, override)
+    encoders.auto_bfloat16.cache_clear()
+    try:
+        assert encoders.compute_dtype("auto", torch.device("cpu")) == expected
+        assert encoders.compute_dtype("float32", torch.device("cpu")) is None
+        assert encoders.compute_dtype("bfloat16", torch.device("cpu")) == torch.bfloat16
+    finally:
+        encoders.auto_bfloat16.cache_clear()
     assert ModelConfig().cnn_precision == "auto"
+
+
+@pytest.mark.parametrize("available, supported, expected", [(True, True, torch.bfloat16), (True, False, None),
+                                                             (False, False, None)])
+def test_auto_precision_on_a_faked_cuda_device(monkeypatch, available, supported, expected):
+    """On CUDA, auto is bfloat16 where the GPU supports it, float32 where it does not."""
+    from sda.models import encoders
+    monkeypatch.setattr(torch.cuda, "is_available", lambda: available)
+    monkeypatch.setattr(torch.cuda, "is_bf16_supported", lambda *args, **kwargs: supported)
+    monkeypatch.delenv(encoders.AUTO_OVERRIDE, raising=False)
+    encoders.auto_bfloat16.cache_clear()
+    try:
+        assert encoders.compute_dtype("auto", torch.device("cuda")) == expected
+    finally:
+        encoders.auto_bfloat16.cache_clear()
+
+
+def test_a_misspelt_precision_override_is_refused_by_name(monkeypatch):
+    from sda.models import encoders
+    monkeypatch.setenv(encoders.AUTO_OVERRIDE, "bf16")
+    encoders.auto_bfloat16.cache_clear()
+    try:
+        with pytest.raises(ValueError, match="SDA_AUTO_PRECISION='bf16'"):
+            encoders.compute_dtype("auto", torch.device("cpu"))
+    finally:
+        encoders.auto_bfloat16.cache_clear()
 
 
 def test_a_resumed_run_keeps_its_wandb_run_and_the_config_decides_the_mode(tmp_path, monkeypatch):

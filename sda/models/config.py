@@ -39,7 +39,7 @@ class ModelConfig(CheckedConfig):
     cnn_channels: int = 4  # first conv width; each later stage doubles it (the study's runs: 8; Habitat's: 32)
     perception_dim: int = 128  # perception feature size (also what the stage-2 adapter sees)
     # dtype the perception CNN computes in: a key of sda.models.encoders.PRECISIONS ("auto":
-    # bfloat16 where the device computes it natively (AMX, AVX512-BF16, CUDA), else float32;
+    # bfloat16 where it measured faster (AMX CPUs, CUDA), else float32; see encoders.amx_cpu;
     # "bfloat16": autocast, ~1.3x faster PPO updates on CPUs with AMX; weights stay float32)
     cnn_precision: str = "auto"
     core: str = "lstm"  # the recurrent core: a key of sda.models.encoders.CORES

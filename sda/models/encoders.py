@@ -32,36 +32,51 @@ log = logging.getLogger(__name__)
 # encoder or the adapter computes in (None: float32, no autocast). bfloat16 runs that one
 # module under torch.autocast: the weights, the optimiser and everything outside it (the
 # recurrent core, the heads, the losses) stay float32, so a checkpoint is the same
-# whatever precision trained it. "auto" (the default) is bfloat16 where the device
-# computes it natively and float32 elsewhere, decided per device where the module runs.
+# whatever precision trained it. "auto" (the default) is bfloat16 where it was measured
+# to be faster (AMX CPUs, CUDA GPUs with bfloat16) and float32 elsewhere, decided per
+# device where the module runs; SDA_AUTO_PRECISION=float32|bfloat16 overrides that choice.
 PRECISIONS = {"auto": "auto", "float32": None, "bfloat16": torch.bfloat16}
+AUTO_OVERRIDE = "SDA_AUTO_PRECISION"
+
+
+def amx_cpu() -> bool:
+    """Whether this CPU has AMX tiles that torch and oneDNN may use: the only CPUs where
+    bfloat16 measured faster than float32 (PPO's learner 1.3x at 1 thread on an AMX Xeon).
+    AVX512-BF16 without AMX (AMD Zen 4/5) computes bfloat16 natively but measured no
+    faster than float32 end to end, and on AVX2 it is emulated, 1.9x slower
+    (docs/benchmarks.md). ``ATEN_CPU_CAPABILITY`` / ``ONEDNN_MAX_CPU_ISA`` holding torch
+    to older kernels rule AMX out."""
+    isa = os.environ.get("ONEDNN_MAX_CPU_ISA", "ALL").upper()
+    return bool(torch.cpu._is_amx_tile_supported() and torch.ops.mkldnn._is_mkldnn_bf16_supported()
+                and torch.backends.cpu.get_cpu_capability() not in ("DEFAULT", "AVX2")
+                and (isa == "ALL" or "AMX" in isa))
 
 
 @functools.cache
-def native_bfloat16(device_type: str) -> bool:
-    """Whether ``device_type`` computes bfloat16 natively: a CUDA GPU that supports it, or
-    a CPU with AMX or AVX512-BF16 that oneDNN may use (``ONEDNN_MAX_CPU_ISA`` can hold it
-    to an older ISA). Elsewhere bfloat16 is emulated: measured 3x slower than float32 on
-    an AVX2 CPU (docs/benchmarks.md). Logged once per device type."""
-    if device_type == "cuda":
-        native = torch.cuda.is_available() and torch.cuda.is_bf16_supported()
+def auto_bfloat16(device_type: str) -> bool:
+    """Whether ``precision="auto"`` computes in bfloat16 on ``device_type``: a CUDA GPU that
+    supports it or an AMX CPU (``amx_cpu``), unless ``SDA_AUTO_PRECISION`` names the
+    precision. Logged once per device type."""
+    forced = os.environ.get(AUTO_OVERRIDE, "")
+    if forced:
+        if forced not in ("float32", "bfloat16"):
+            raise ValueError(f"{AUTO_OVERRIDE}={forced!r}: give float32 or bfloat16 (or leave it unset)")
+        chosen, why = forced == "bfloat16", f"set by {AUTO_OVERRIDE}"
+    elif device_type == "cuda":
+        chosen, why = torch.cuda.is_available() and torch.cuda.is_bf16_supported(), "CUDA"
     elif device_type == "cpu":
-        isa = os.environ.get("ONEDNN_MAX_CPU_ISA", "ALL").upper()
-        native = (torch.ops.mkldnn._is_mkldnn_bf16_supported()
-                  and torch.backends.cpu.get_cpu_capability() not in ("DEFAULT", "AVX2")
-                  and (isa == "ALL" or "BF16" in isa or "AMX" in isa))
+        chosen, why = amx_cpu(), f"CPU capability {torch.backends.cpu.get_cpu_capability()}, AMX {amx_cpu()}"
     else:
-        native = False
-    log.info("precision auto on %s: %s", device_type,
-             "bfloat16 (computed natively)" if native else "float32 (bfloat16 would be emulated here)")
-    return native
+        chosen, why = False, device_type
+    log.info("precision auto on %s: %s (%s)", device_type, "bfloat16" if chosen else "float32", why)
+    return chosen
 
 
 def compute_dtype(precision: str, device: torch.device) -> torch.dtype | None:
     """The dtype a module set to ``precision`` (a key of PRECISIONS) computes in on ``device``."""
     dtype = PRECISIONS[precision]
     if dtype == "auto":
-        return torch.bfloat16 if native_bfloat16(device.type) else None
+        return torch.bfloat16 if auto_bfloat16(device.type) else None
     return dtype
 
 
@@ -84,9 +99,9 @@ class PerceptionEncoder(nn.Module):
 
     ``precision="bfloat16"`` computes the encoder under bfloat16 autocast, in collection,
     training and evaluation alike (so PPO's behaviour and trained policies agree), and
-    returns float32 features. It pays on CPUs with AMX or AVX512-BF16 (measured: PPO's
-    learner 1.3x faster at 1 thread) and on GPUs; elsewhere bfloat16 is emulated and
-    slower, which is why the default ``"auto"`` only takes it where it is native.
+    returns float32 features. It pays on CPUs with AMX (measured: PPO's learner 1.3x
+    faster at 1 thread) and on GPUs; elsewhere it is no faster or slower, which is why
+    the default ``"auto"`` only takes it there (``amx_cpu``).
     """
 
     def __init__(self, cameras: int, height: int, width: int, channels: int, out_dim: int, boxes: int = 5,
