@@ -64,6 +64,8 @@ class PPOConfig(CheckedConfig):
     clip_epsilon: float = 0.2  # PPO ratio clip
     entropy_coef: float = 0.01  # entropy bonus weight
     critic_coef: float = 0.5  # value loss weight
+    normalize_advantage: bool = True  # per minibatch (Habitat's PPO does not)
+    clip_value: float = 0.0  # > 0: PPO's clipped value loss at this radius (Habitat: 0.2); 0: plain L2
     max_grad_norm: float = 0.5  # gradient clipping (global L2 norm)
     reward_scale: float = 0.1  # rewards seen by PPO (not the logged returns) are multiplied by this
 
@@ -85,7 +87,7 @@ class PPOConfig(CheckedConfig):
         self.require(0 < self.clip_epsilon < 1, "clip_epsilon", "must be in (0, 1)")
         for key in ("lr", "max_grad_norm", "reward_scale"):
             self.require(getattr(self, key) > 0, key, "must be > 0")
-        for key in ("entropy_coef", "critic_coef"):
+        for key in ("entropy_coef", "critic_coef", "clip_value"):
             self.require(getattr(self, key) >= 0, key, "must be >= 0")
         # Upper bounds far above any published setting: past them PPO's loss overflows
         # into NaN a few batches in, which would name no key.

@@ -25,14 +25,25 @@ def config_dirs() -> tuple[Path, Path]:
 
 def env_preset(name: str) -> dict:
     """The settings of ``conf/env/NAME.yaml``, with the presets of its defaults list (same
-    group, in order, ``_self_`` last as Hydra does) merged under its own keys."""
-    path = config_dirs()[0] / "env" / f"{name}.yaml"
+    group, in order, ``_self_`` last as Hydra does) merged under its own keys; a sub-group
+    entry (``reward: sda``, or ``override reward: habitat``) puts ``conf/env/reward/sda.yaml``
+    under ``reward``, replacing what an earlier entry chose there."""
+    node = _env_file(Path(f"{name}.yaml"), f"env preset {name!r}")
+    merged = OmegaConf.create()
+    for entry in node.pop("defaults", []):
+        if isinstance(entry, dict):
+            (key, choice), = entry.items()
+            group = key.removeprefix("override ").strip()
+            merged[group] = _env_file(Path(group) / f"{choice}.yaml", f"env/{group} preset {choice!r}")
+        elif entry != "_self_":
+            merged = OmegaConf.merge(merged, env_preset(entry))
+    return OmegaConf.to_container(OmegaConf.merge(merged, node))
+
+
+def _env_file(relative: Path, what: str) -> dict:
+    """One YAML file under ``conf/env`` as a dict (empty for a file of comments only)."""
+    path = config_dirs()[0] / "env" / relative
     if not path.is_file():
         known = sorted(p.stem for p in path.parent.glob("*.yaml"))
-        raise ValueError(f"env preset {name!r} does not exist; known presets: {known}")
-    node = OmegaConf.to_container(OmegaConf.load(path))
-    merged: dict = {}
-    for entry in node.pop("defaults", []):
-        if entry != "_self_":
-            merged |= env_preset(entry)
-    return merged | node
+        raise ValueError(f"{what} does not exist; known presets: {known}")
+    return OmegaConf.to_container(OmegaConf.load(path)) or {}

@@ -284,3 +284,44 @@ def test_a_humanoid_behind_a_wall_is_found_only_by_euclidean_distance(found_dist
         place(sim, 0, (ax, ay, 0.0), human_xy=human)  # facing +x: the humanoid, through the wall
         sim.step([[0.0, 0.0]])
     assert (sim.episode_metrics[0]["S"] == 1.0) == found
+
+
+def test_the_geodesic_reward_distance_goes_round_the_wall_and_is_continuous_beyond_its_reach():
+    """reward.distance=geodesic (Habitat's use_geo_distance): 1.5 m through a wall reads as
+    the way round (capped at the 3 m reach of the facing term); in the open, and beyond
+    the reach, it is the straight line."""
+    from sda.resources import env_preset
+    sim = make_sim(1, reward=env_preset("habitat")["reward"], max_steps=3)
+    for eid in range(50):
+        sim.reset(episode_ids=[eid])
+        pair = _points_across_a_wall(sim)
+        if pair:
+            break
+    assert pair, "no scene with an interior wall along y in the first 50 episodes"
+    (ax, ay), human = pair
+    place(sim, 0, (ax, ay, 0.0), human_xy=human)
+    nav = sim.worlds[0].nav
+    way_round = nav.geodesic(nav.distance_field((ax, ay)), human)
+    d = sim._reward_distance(np.array([1.5]), np.array([human]))[0]
+    assert d == pytest.approx(min(way_round, 3.0), abs=1e-6) and d > 2.5
+    far = np.array([[ax + 10.0, ay]])
+    assert sim._reward_distance(np.array([10.0]), far)[0] == 10.0
+    euclidean = make_sim(1, max_steps=3)
+    euclidean.reset(episode_ids=[eid])
+    assert euclidean._reward_distance(np.array([1.5]), np.array([human]))[0] == 1.5
+
+
+def test_the_habitat_start_is_5_m_straight_line():
+    """env=habitat's start rule (min_distance_start_agents 5, Euclidean, no line-of-sight
+    rule): every start at least 5 m from the humanoid in a straight line, on a cell that
+    can reach it."""
+    from sda.resources import env_preset
+    sim = make_sim(8, **(env_preset("habitat") | {"split": "val"}))
+    for _ in range(3):
+        sim.reset()
+        assert sim.start_rules_met.all()
+        for e in range(8):
+            human = sim.humans.pos[e, 0]
+            nav = sim.nav_grid(e)
+            assert np.linalg.norm(sim.robot_pose[e, :2] - human) >= 5.0
+            assert np.isfinite(nav.geodesic(nav.distance_field(human), sim.robot_pose[e, :2]))

@@ -1,4 +1,7 @@
 # The paper's task on the training scenes (see sda/sim/config.py for every field).
+defaults:
+  - reward: sda
+  - _self_
 split: train
 n_humans: 1
 speed_mode: constant

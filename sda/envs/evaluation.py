@@ -27,6 +27,7 @@ def evaluate_policy(env, policy, episode_ids, deterministic: bool = True, progre
     if len(set(wanted)) != len(wanted):
         raise ValueError("episode_ids must be unique")
     base_env(env).queue_episodes(wanted)
+    base_env(env).sim.task.end_on_success = False  # episodes play on after success (Habitat's evaluation)
     results: dict[int, dict] = {}
     mode = ExplorationType.DETERMINISTIC if deterministic else ExplorationType.RANDOM
     with set_exploration_type(mode):

@@ -19,25 +19,38 @@ HUMAN_AVOIDANCE = ("none", "orca")  # the classes: sda.sim.simulator.AVOIDANCE
 DEPTH_ENGINES = ("columns", "mujoco")
 
 
+REWARD_DISTANCES = ("euclidean", "geodesic")
+START_DISTANCES = ("geodesic", "euclidean")
+
+
 @dataclass
 class RewardConfig(CheckedConfig):
-    """Social-navigation reward in the spirit of Habitat 3.0's (see ``reward.py``). Every
-    weight is a magnitude: penalties are subtracted, so all weights are >= 0."""
+    """Social-navigation reward after Habitat 3.0's ``SocialNavReward`` plus the slack and
+    success terms of its ``RLTaskEnv.get_reward`` (see ``reward.py``). Every weight is a
+    magnitude: penalties are subtracted, so all weights are >= 0. The defaults are the
+    study's reward; ``env/reward=habitat`` sets Habitat's training command's values."""
 
     section = "env.reward"
 
-    follow: float = 1.0  # per step inside the 1-2 m band
+    follow: float = 1.0  # per step inside the 1-2 m band (Habitat: safe_dis_reward x toward_human_reward)
     approach: float = 1.0  # per metre of distance closed while too far (or opened while too close)
     facing: float = 0.1  # times cos(angle to humanoid), while within facing_distance
     facing_distance: float = 3.0
     collision: float = 10.0  # once, on the step that collides
     needless_backup: float = 0.1  # per m/s of backward speed while farther than the band
+    slack: float = 0.0  # every step (Habitat's slack_reward, -0.1 in its training command)
+    success: float = 0.0  # every step once the episode succeeded: success_follow_steps found steps
+    end_on_success: bool = False  # a training episode ends on its success step (evaluation always plays on)
+    distance: str = "euclidean"  # what the terms measure: "euclidean", or "geodesic" (use_geo_distance)
 
     def validate(self):
-        for key in ("follow", "approach", "facing", "collision", "needless_backup"):
+        for key in ("follow", "approach", "facing", "collision", "needless_backup", "slack", "success"):
             self.require(getattr(self, key) >= 0, key, "a weight >= 0 (penalties are subtracted: a negative "
                          "one would reward what it should punish)")
         self.require(self.facing_distance > 0, "facing_distance", "metres, > 0")
+        self.require(self.distance in REWARD_DISTANCES, "distance", f"one of {REWARD_DISTANCES}")
+        self.require(self.success > 0 or not self.end_on_success, "end_on_success",
+                     "needs a success weight > 0 (an episode ending on a success it is not rewarded for)")
 
 
 @dataclass
@@ -77,8 +90,9 @@ class SimConfig(CheckedConfig):
     backup_yield_distance: float = 1.5
     yield_speed: float = 0.1
     success_follow_steps: int = 400
-    min_start_distance: float = 3.0  # geodesic metres between robot and humanoid at start
+    min_start_distance: float = 3.0  # metres between robot and humanoid at start (start_distance says how)
     max_start_distance: float = 0.0  # ... and at most this far; 0: no limit
+    start_distance: str = "geodesic"  # how the start range is measured: "geodesic" or "euclidean" (Habitat's)
     start_hidden: bool = True  # the humanoid starts out of the robot's line of sight
     detect_min_pixels: int = 1
     scene_cache: int = 256
@@ -117,6 +131,7 @@ class SimConfig(CheckedConfig):
         need(self.found_distance in FOUND_DISTANCES, "found_distance", f"one of {FOUND_DISTANCES}")
         need(-1 <= self.facing_cos <= 1, "facing_cos", "a cosine in [-1, 1]")
         need(self.min_start_distance >= 0, "min_start_distance", "non-negative")
+        need(self.start_distance in START_DISTANCES, "start_distance", f"one of {START_DISTANCES}")
         need(self.max_start_distance == 0 or self.max_start_distance > self.min_start_distance,
              "max_start_distance", "0 (no limit) or above min_start_distance")
         need(self.detect_min_pixels >= 1, "detect_min_pixels", "at least 1")

@@ -141,17 +141,22 @@ class SocialNavSim:
         self.task.start(e)
 
     def _robot_start(self, nav: NavGrid, rng, humans, target_field) -> tuple[np.ndarray, bool]:
-        """A start within [min_start_distance, max_start_distance] (geodesic) of the target
-        humanoid, out of its line of sight if ``start_hidden``, and clear of every humanoid,
-        with whether it meets those rules. Candidates are drawn in rounds; if none of
-        ``START_ROUNDS`` rounds has one, the candidate whose distance is nearest to the range
-        (the episode record's ``start_rules_met`` is then 0)."""
+        """A start within [min_start_distance, max_start_distance] of the target humanoid
+        (geodesic, or with ``start_distance=euclidean`` straight-line from a cell that can
+        reach it, as Habitat's ``min_distance_start_agents``), out of its line of sight if
+        ``start_hidden``, and clear of every humanoid, with whether it meets those rules.
+        Candidates are drawn in rounds; if none of ``START_ROUNDS`` rounds has one, the
+        candidate whose distance is nearest to the range (the episode record's
+        ``start_rules_met`` is then 0)."""
         cfg = self.cfg
         far = cfg.max_start_distance or np.inf
         tried = []
         for _ in range(START_ROUNDS):
             cells = nav.nav_cells[rng.integers(len(nav.nav_cells), size=START_CANDIDATES)]
             geo = target_field[cells[:, 0], cells[:, 1]]
+            if cfg.start_distance == "euclidean":
+                straight = np.linalg.norm(nav.cell_center(cells) - humans[0], axis=1)
+                geo = np.where(np.isfinite(geo), straight, np.inf)
             for ij, g in zip(cells, geo):
                 xy = nav.cell_center(ij)
                 if (cfg.min_start_distance <= g <= far
@@ -235,8 +240,10 @@ class SocialNavSim:
         all_dist = np.linalg.norm(self.humans.pos - self.robot_pose[:, None, :2], axis=2)
         collided = (all_dist < COLLISION_DISTANCE).any(axis=1)
         clearance = np.array([self.worlds[e].nav.clearance_at(self.robot_pose[e, :2]) for e in range(self.num_envs)])
-        behaviour = self.task.update(stepped, self.steps, distance, self._band_distance(distance, target), bearing,
-                                     visible, collided, self.forward_speed, target, clearance)
+        band_distance = self._band_distance(distance, target)
+        behaviour = self.task.update(stepped, self.steps, distance, band_distance,
+                                     self._reward_distance(distance, target), bearing, visible,
+                                     collided, self.forward_speed, target, clearance)
         for e in self.task.ended():
             self.task.finish(int(e), int(self.steps[e]), self.worlds[e].nav, self.robot_start[e],
                              episode_id=self.episode_id[e], scene_index=self.scene_index[e],
@@ -262,6 +269,21 @@ class SocialNavSim:
         limit = self.cfg.follow_max
         for e in np.nonzero(distance <= limit)[0]:
             out[e] = self.worlds[e].nav.geodesic_within(self.robot_pose[e, :2], target[e], limit)
+        return out
+
+    def _reward_distance(self, distance: np.ndarray, target: np.ndarray) -> np.ndarray:
+        """What the reward measures: ``distance`` (Euclidean), or (``reward.distance=
+        geodesic``, Habitat's ``use_geo_distance``) the geodesic up to a reach R (the larger
+        of the band's edge and ``facing_distance``) and max(Euclidean, R) beyond it, which
+        is continuous where the two meet. Habitat searches the whole path every step; the
+        band and the facing term, which the geodesic changes, are all decided within R,
+        and a search bounded by R is cheap (docs/deviations.md)."""
+        if self.cfg.reward.distance == "euclidean":
+            return distance
+        reach = max(self.cfg.follow_max, self.cfg.reward.facing_distance)
+        out = np.maximum(distance, reach)
+        for e in np.nonzero(distance <= reach)[0]:
+            out[e] = min(self.worlds[e].nav.geodesic_within(self.robot_pose[e, :2], target[e], reach), reach)
         return out
 
     def _render(self, envs: np.ndarray):

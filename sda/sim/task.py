@@ -28,6 +28,11 @@ class SocialNavTask:
         self.reward = np.zeros(E, dtype=np.float32)
         self.terminated = np.zeros(E, dtype=bool)
         self.truncated = np.zeros(E, dtype=bool)
+        self.collided = np.zeros(E, dtype=bool)
+        self.found_steps = np.zeros(E, dtype=np.int64)  # for the success term (Habitat's nav_seek_success)
+        # training ends an episode on its success step where the reward says so; the
+        # evaluation loop turns it off (Habitat evaluates with end_on_success=False)
+        self.end_on_success = cfg.reward.end_on_success
         self.hist_found = np.zeros((E, T), dtype=bool)
         self.hist_distance = np.zeros((E, T), dtype=np.float32)
         self.hist_speed = np.zeros((E, T), dtype=np.float32)
@@ -41,27 +46,33 @@ class SocialNavTask:
         """A new episode begins in env ``e``."""
         self.seen[e] = False
         self.done[e] = False
+        self.found_steps[e] = 0
         self.episode_metrics[e] = None
 
     def update(self, stepped: np.ndarray, steps: np.ndarray, distance: np.ndarray, band_distance: np.ndarray,
-               bearing: np.ndarray, visible: np.ndarray, collided: np.ndarray, forward_speed: np.ndarray,
-               target_xy: np.ndarray, clearance: np.ndarray) -> np.ndarray:
+               reward_distance: np.ndarray, bearing: np.ndarray, visible: np.ndarray, collided: np.ndarray,
+               forward_speed: np.ndarray, target_xy: np.ndarray, clearance: np.ndarray) -> np.ndarray:
         """Score the current state of every env (``stepped``: the envs that just took a
-        step, the others were only reset). ``distance`` is Euclidean (reward, TD, FD);
-        ``band_distance`` is what the follow band of "found" is judged by; ``clearance`` is
-        the robot's distance to the nearest obstacle (m). Returns each
-        env's behaviour label; the envs whose episode just ended are in ``ended()``."""
+        step, the others were only reset). ``distance`` is Euclidean (TD, FD);
+        ``band_distance`` is what the follow band of "found" is judged by and
+        ``reward_distance`` what the reward measures; ``clearance`` is the robot's distance
+        to the nearest obstacle (m). Returns each env's behaviour label; the envs whose
+        episode just ended are in ``ended()``."""
         cfg = self.cfg
         band = in_band(band_distance, cfg)
         cos_facing = np.cos(bearing)
         found = band & (cos_facing > cfg.facing_cos)
         collided = collided & stepped
         self.seen |= visible
-        reward = social_nav_reward(cfg, distance, self.prev_distance, cos_facing, forward_speed, collided)
+        self.found_steps += found & stepped
+        succeeded = stepped & (self.found_steps >= cfg.success_follow_steps)
+        reward = social_nav_reward(cfg, reward_distance, self.prev_distance, cos_facing, forward_speed, collided,
+                                   succeeded)
         self.reward = reward * stepped
-        self.prev_distance = distance
-        self.terminated = collided
-        self.truncated = stepped & ~collided & (steps >= cfg.max_steps)
+        self.prev_distance = reward_distance
+        self.collided = collided
+        self.terminated = collided | (succeeded & self.end_on_success)
+        self.truncated = stepped & ~self.terminated & (steps >= cfg.max_steps)
         self._record(stepped, steps, found, distance, forward_speed, target_xy, visible, bearing, clearance)
         return M.behaviour_labels(visible, self.seen, band)
 
@@ -91,7 +102,7 @@ class SocialNavTask:
         geo = field[cells[:, 0], cells[:, 1]]
         oracle = M.oracle_steps(geo, cfg.max_lin_vel * DT, cfg.follow_max, cfg.max_steps)
         out = M.episode_metrics(self.hist_found[e, :steps], self.hist_distance[e, :steps],
-                                self.hist_speed[e, :steps], bool(self.terminated[e]), oracle, cfg)
+                                self.hist_speed[e, :steps], bool(self.collided[e]), oracle, cfg)
         cause = failure_cause(out, self.hist_speed[e, :steps], self.hist_visible[e, :steps],
                               self.hist_bearing[e, :steps], self.hist_clearance[e, :steps])
         out["failure_cause"] = float(FAILURE_CAUSES.index(cause))

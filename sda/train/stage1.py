@@ -75,7 +75,8 @@ class Stage1Trainer(SegmentedTrainer):
         # that one "embed" (tests/test_train.py checks it).
         self.loss = ClipPPOLoss(self.agent.policy_head, self.agent.value_head, clip_epsilon=algo.clip_epsilon,
                                 entropy_coeff=algo.entropy_coef, critic_coeff=algo.critic_coef,
-                                loss_critic_type="l2", normalize_advantage=True)
+                                loss_critic_type="l2", normalize_advantage=algo.normalize_advantage,
+                                clip_value=algo.clip_value or None)
         self.gae = GAE(gamma=algo.gamma, lmbda=algo.lmbda, value_network=None, average_gae=False)
         self.optim = torch.optim.Adam(self.agent.modules.parameters(), lr=algo.lr, eps=1e-5)
         sequences = algo.num_envs * algo.workers  # one row per sub-env: whole sequences for the LSTM

@@ -1,0 +1,1 @@
+# The study's reward: RewardConfig's defaults (sda/sim/config.py), nothing restated.
