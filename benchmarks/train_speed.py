@@ -15,7 +15,7 @@ steps per batch, a checkpoint every quarter):
   overlapped2  the same with algo.workers=2
   one_fp32     one with model.cnn_precision=float32 (``one`` runs the default, auto)
   *_bf16       the row before the suffix with model.cnn_precision=bfloat16 (the perception
-               CNN under bfloat16 autocast: pays on CPUs with AMX), and for
+               CNN under bfloat16 autocast: pays on CPUs with AMX or AVX512-BF16), and for
                stage2_bf16 also stage2.adapter_precision=bfloat16
   distributed  algo.collector=distributed algo.workers=2: TorchRL's DistributedCollector
   ddp          torchrun --nproc_per_node=2: two DD-PPO ranks (gloo), half the cores each

@@ -38,7 +38,8 @@ REQUIRED_KEYS = ("model", "config", "frames")
 # fills them in, so every reader (resume, init_from, stage 2's stage-1 checkpoint,
 # evaluation) sees an old checkpoint alike.
 LEGACY_DEFAULTS = {"transforms": {"traj_window": "current"}, "stage2": {"history_inputs": ["perception"]},
-                   "model": {"cnn_precision": "float32", "perception": "small", "core_layers": 1}}
+                   "model": {"cnn_precision": "float32", "perception": "small", "core_layers": 1,
+                             "detector": "boxes", "action_dist": "tanh_normal"}}
 LOCK_FILE = ".sda.lock"
 
 

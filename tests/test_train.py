@@ -264,24 +264,25 @@ def test_checkpoints_store_the_config_that_was_built(tmp_path):
     assert saved["transforms"]["traj_length"] == 5 and saved["env"]["max_steps"] == 40
 
 
-# (AMX tiles, oneDNN bfloat16, torch's CPU capability) of each CPU class, faked
-FAKE_CPUS = {"AVX2": (False, False, "AVX2"), "AVX512": (False, False, "AVX512"),
-             "AVX512-BF16": (False, True, "AVX512"), "AMX": (True, True, "AVX512")}
+# (AMX tiles, AVX512-BF16, oneDNN bfloat16, torch's CPU capability) of each CPU class, faked
+FAKE_CPUS = {"AVX2": (False, False, False, "AVX2"), "AVX512": (False, False, False, "AVX512"),
+             "AVX512-BF16": (False, True, True, "AVX512"), "AMX": (True, True, True, "AVX512")}
 
 
 @pytest.mark.parametrize("cpu, isa, override, expected", [
-    ("AVX2", "ALL", "", None), ("AVX512", "ALL", "", None), ("AVX512-BF16", "ALL", "", None),
+    ("AVX2", "ALL", "", None), ("AVX512", "ALL", "", None), ("AVX512-BF16", "ALL", "", torch.bfloat16),
     ("AMX", "ALL", "", torch.bfloat16), ("AMX", "AVX512_CORE_AMX", "", torch.bfloat16),
-    ("AMX", "AVX512_CORE_BF16", "", None), ("AMX", "AVX2", "", None),
-    ("AVX2", "ALL", "bfloat16", torch.bfloat16), ("AMX", "ALL", "float32", None)])
-def test_auto_precision_is_bfloat16_only_on_amx_cpus_whatever_this_machine_is(monkeypatch, cpu, isa, override,
-                                                                             expected):
-    """model.cnn_precision=auto on a faked CPU of each class: bfloat16 only with AMX that
-    oneDNN may use (ONEDNN_MAX_CPU_ISA below AMX rules it out); AVX512-BF16 without AMX
-    stays float32 (measured no faster); SDA_AUTO_PRECISION overrides the choice."""
+    ("AVX512-BF16", "AVX512_CORE_BF16", "", torch.bfloat16), ("AVX512-BF16", "AVX512_CORE", "", None),
+    ("AMX", "AVX2", "", None), ("AVX2", "ALL", "bfloat16", torch.bfloat16), ("AMX", "ALL", "float32", None)])
+def test_auto_precision_is_bfloat16_only_where_it_is_native_whatever_this_machine_is(monkeypatch, cpu, isa,
+                                                                                   override, expected):
+    """model.cnn_precision=auto on a faked CPU of each class: bfloat16 with AMX or
+    AVX512-BF16 that oneDNN may use (ONEDNN_MAX_CPU_ISA below them rules it out), float32
+    on AVX2 and plain AVX512; SDA_AUTO_PRECISION overrides the choice."""
     from sda.models import encoders
-    amx, bf16, capability = FAKE_CPUS[cpu]
+    amx, avx512_bf16, bf16, capability = FAKE_CPUS[cpu]
     monkeypatch.setattr(torch.cpu, "_is_amx_tile_supported", lambda: amx)
+    monkeypatch.setattr(torch.cpu, "_is_avx512_bf16_supported", lambda: avx512_bf16)
     monkeypatch.setattr(torch.ops.mkldnn, "_is_mkldnn_bf16_supported", lambda: bf16)
     monkeypatch.setattr(torch.backends.cpu, "get_cpu_capability", lambda: capability)
     monkeypatch.setenv("ONEDNN_MAX_CPU_ISA", isa)

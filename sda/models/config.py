@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 from torchrl.data import Composite, TensorSpec
 
 from sda.config_checks import CheckedConfig
-from sda.models.encoders import CORES, PERCEPTION, PRECISIONS, TRAJ_ENCODERS
+from sda.models.encoders import CORES, DETECTORS, PERCEPTION, PRECISIONS, TRAJ_ENCODERS
 
 # What the stage-1 policy gets beyond its sensors: row name -> (the inputs its input layer
 # concatenates after the sensors, in that order; what the latent z = mu(.) encodes).
@@ -22,6 +22,9 @@ PRIVILEGED = {
     "hgps_latent": (("z",), ("hgps",)),
     "hgps_traj_latent": (("z",), ("human_traj", "hgps")),
 }
+# model.action_dist; the heads: sda.models.policy.ACTION_HEADS (declared here, below policy.py,
+# so the schema checks a name without building a network)
+ACTION_DISTS = ("tanh_normal", "habitat")
 # Observation keys that carry privileged information (the simulator's ground truth): no
 # deployed (stage-2) policy may read one of them.
 PRIVILEGED_KEYS = ("hgps", "human_pos", "human_traj", "robot_pose")
@@ -39,9 +42,14 @@ class ModelConfig(CheckedConfig):
     cnn_channels: int = 4  # first conv width; each later stage doubles it (the study's runs: 8; Habitat's: 32)
     perception_dim: int = 128  # perception feature size (also what the stage-2 adapter sees)
     # dtype the perception CNN computes in: a key of sda.models.encoders.PRECISIONS ("auto":
-    # bfloat16 where it measured faster (AMX CPUs, CUDA), else float32; see encoders.amx_cpu;
+    # bfloat16 where it is native and measured faster (AMX / AVX512-BF16 CPUs, CUDA), else
+    # float32; see encoders.native_bfloat16_cpu;
     # "bfloat16": autocast, ~1.3x faster PPO updates on CPUs with AMX; weights stay float32)
     cnn_precision: str = "auto"
+    detector: str = "boxes"  # a name of sda.models.encoders.DETECTORS: box numbers, or Habitat's box image
+    # the action distribution: a key of sda.models.policy.ACTION_HEADS ("tanh_normal", ours:
+    # a TanhNormal with a state-dependent scale; "habitat": habitat-baselines' GaussianNet)
+    action_dist: str = "tanh_normal"
     core: str = "lstm"  # the recurrent core: a key of sda.models.encoders.CORES
     hidden_size: int = 256  # width of the fused inputs and of the recurrent state
     core_layers: int = 1  # stacked recurrent layers (Habitat's social-nav policy: 2 LSTM layers of 512)
@@ -54,6 +62,8 @@ class ModelConfig(CheckedConfig):
         self.require(self.core in CORES, "core", f"one of {sorted(CORES)}")
         self.require(self.perception in PERCEPTION, "perception", f"one of {sorted(PERCEPTION)}")
         self.require(self.cnn_precision in PRECISIONS, "cnn_precision", f"one of {sorted(PRECISIONS)}")
+        self.require(self.detector in DETECTORS, "detector", f"one of {DETECTORS}")
+        self.require(self.action_dist in ACTION_DISTS, "action_dist", f"one of {ACTION_DISTS}")
         for key in ("latent_dim", "traj_hidden", "cnn_channels", "perception_dim", "hidden_size", "core_layers"):
             self.require(getattr(self, key) >= 1, key, "must be positive")
         self.require(self.proximity_coef >= 0, "proximity_coef", "must be >= 0")

@@ -32,31 +32,33 @@ log = logging.getLogger(__name__)
 # encoder or the adapter computes in (None: float32, no autocast). bfloat16 runs that one
 # module under torch.autocast: the weights, the optimiser and everything outside it (the
 # recurrent core, the heads, the losses) stay float32, so a checkpoint is the same
-# whatever precision trained it. "auto" (the default) is bfloat16 where it was measured
-# to be faster (AMX CPUs, CUDA GPUs with bfloat16) and float32 elsewhere, decided per
-# device where the module runs; SDA_AUTO_PRECISION=float32|bfloat16 overrides that choice.
+# whatever precision trained it. "auto" (the default) is bfloat16 where the device
+# computes it natively, where it measured faster (CPUs with AMX or AVX512-BF16, CUDA GPUs
+# with bfloat16), and float32 elsewhere, decided per device where the module runs;
+# SDA_AUTO_PRECISION=float32|bfloat16 overrides that choice.
 PRECISIONS = {"auto": "auto", "float32": None, "bfloat16": torch.bfloat16}
 AUTO_OVERRIDE = "SDA_AUTO_PRECISION"
 
 
-def amx_cpu() -> bool:
-    """Whether this CPU has AMX tiles that torch and oneDNN may use: the only CPUs where
-    bfloat16 measured faster than float32 (PPO's learner 1.3x at 1 thread on an AMX Xeon).
-    AVX512-BF16 without AMX (AMD Zen 4/5) computes bfloat16 natively but measured no
-    faster than float32 end to end, and on AVX2 it is emulated, 1.9x slower
-    (docs/benchmarks.md). ``ATEN_CPU_CAPABILITY`` / ``ONEDNN_MAX_CPU_ISA`` holding torch
-    to older kernels rule AMX out."""
+def native_bfloat16_cpu() -> bool:
+    """Whether this CPU computes bfloat16 natively in a way torch and oneDNN may use: AMX
+    tiles or AVX512-BF16 instructions. Measured faster than float32 there (an AMX Xeon:
+    PPO's learner 1.3x at 1 thread; an AVX512-BF16 AMD EPYC: stage 1 1.13x and stage 2
+    1.2x end to end); without them bfloat16 is emulated, 1.9x slower on an AVX2 CPU
+    (docs/benchmarks.md). ``ATEN_CPU_CAPABILITY`` / ``ONEDNN_MAX_CPU_ISA`` holding torch to
+    older kernels rule it out."""
     isa = os.environ.get("ONEDNN_MAX_CPU_ISA", "ALL").upper()
-    return bool(torch.cpu._is_amx_tile_supported() and torch.ops.mkldnn._is_mkldnn_bf16_supported()
+    return bool((torch.cpu._is_amx_tile_supported() or torch.cpu._is_avx512_bf16_supported())
+                and torch.ops.mkldnn._is_mkldnn_bf16_supported()
                 and torch.backends.cpu.get_cpu_capability() not in ("DEFAULT", "AVX2")
-                and (isa == "ALL" or "AMX" in isa))
+                and (isa == "ALL" or "BF16" in isa or "AMX" in isa))
 
 
 @functools.cache
 def auto_bfloat16(device_type: str) -> bool:
     """Whether ``precision="auto"`` computes in bfloat16 on ``device_type``: a CUDA GPU that
-    supports it or an AMX CPU (``amx_cpu``), unless ``SDA_AUTO_PRECISION`` names the
-    precision. Logged once per device type."""
+    supports it or a CPU that computes it natively (``native_bfloat16_cpu``), unless
+    ``SDA_AUTO_PRECISION`` names the precision. Logged once per device type."""
     forced = os.environ.get(AUTO_OVERRIDE, "")
     if forced:
         if forced not in ("float32", "bfloat16"):
@@ -65,7 +67,8 @@ def auto_bfloat16(device_type: str) -> bool:
     elif device_type == "cuda":
         chosen, why = torch.cuda.is_available() and torch.cuda.is_bf16_supported(), "CUDA"
     elif device_type == "cpu":
-        chosen, why = amx_cpu(), f"CPU capability {torch.backends.cpu.get_cpu_capability()}, AMX {amx_cpu()}"
+        chosen = native_bfloat16_cpu()
+        why = f"CPU capability {torch.backends.cpu.get_cpu_capability()}, native bfloat16 {chosen}"
     else:
         chosen, why = False, device_type
     log.info("precision auto on %s: %s (%s)", device_type, "bfloat16" if chosen else "float32", why)
@@ -87,6 +90,26 @@ def computing_in(precision: str, device: torch.device):
     return torch.autocast(device.type, dtype=dtype, enabled=dtype is not None)
 
 
+# model.detector: how the detector's boxes reach the perception encoder. "boxes": the five
+# numbers per camera beside the CNN's features (ours); "box_image": a filled-box image per
+# camera at the depth resolution, stacked with the depth images as CNN channels (Habitat's
+# training command: humanoid_detector_sensor return_image=True, is_return_image_bbox=True).
+DETECTORS = ("boxes", "box_image")
+
+
+def box_image(bbox: torch.Tensor, height: int, width: int) -> torch.Tensor:
+    """(..., cameras, 5) boxes ``[x1, y1, x2, y2, visible]`` in image fractions -> (...,
+    cameras, height, width) images, 1 on the pixels whose centre is inside a visible box
+    (exactly the pixels the box was taken from: ``sda.transforms.detector``), else 0."""
+    rows = (torch.arange(height, device=bbox.device, dtype=bbox.dtype) + 0.5) / height
+    cols = (torch.arange(width, device=bbox.device, dtype=bbox.dtype) + 0.5) / width
+    x1, y1, x2, y2, visible = (bbox[..., k, None] for k in range(5))
+    inside_rows = (rows >= y1) & (rows < y2)
+    inside_cols = (cols >= x1) & (cols < x2)
+    mask = inside_rows[..., :, None] & inside_cols[..., None, :] & (visible[..., None] > 0.5)
+    return mask.to(bbox.dtype)
+
+
 class PerceptionEncoder(nn.Module):
     """A small ResNet over the depth cameras (stacked as channels) plus the detector boxes.
 
@@ -99,19 +122,24 @@ class PerceptionEncoder(nn.Module):
 
     ``precision="bfloat16"`` computes the encoder under bfloat16 autocast, in collection,
     training and evaluation alike (so PPO's behaviour and trained policies agree), and
-    returns float32 features. It pays on CPUs with AMX (measured: PPO's learner 1.3x
-    faster at 1 thread) and on GPUs; elsewhere it is no faster or slower, which is why
-    the default ``"auto"`` only takes it there (``amx_cpu``).
+    returns float32 features. It pays where bfloat16 is native (``native_bfloat16_cpu``:
+    AMX or AVX512-BF16 CPUs) and on GPUs; elsewhere it is emulated and slower, which is
+    why the default ``"auto"`` only takes it there.
+
+    ``detector`` (a name of DETECTORS) says whether the boxes enter as numbers beside the
+    CNN's features or as filled-box images beside the depth images.
     """
 
     def __init__(self, cameras: int, height: int, width: int, channels: int, out_dim: int, boxes: int = 5,
-                 precision: str = "auto"):
+                 precision: str = "auto", detector: str = "boxes"):
         super().__init__()
-        self.precision = precision
-        self.cnn, flat = self.backbone(cameras, height, width, channels)
+        self.precision, self.detector = precision, detector
+        images = 2 * cameras if detector == "box_image" else cameras
+        self.cnn, flat = self.backbone(images, height, width, channels)
         first_conv = next(m for m in self.cnn.modules() if isinstance(m, nn.Conv2d))
         first_conv.register_forward_hook(channels_last_under_autograd)
-        self.head = nn.Sequential(nn.Linear(flat + boxes * cameras, out_dim), nn.ReLU())
+        numbers = boxes * cameras if detector == "boxes" else 0
+        self.head = nn.Sequential(nn.Linear(flat + numbers, out_dim), nn.ReLU())
 
     @staticmethod
     def backbone(cameras: int, height: int, width: int, channels: int) -> tuple[nn.Sequential, int]:
@@ -126,9 +154,12 @@ class PerceptionEncoder(nn.Module):
 
     def forward(self, depth: torch.Tensor, bbox: torch.Tensor) -> torch.Tensor:
         lead = depth.shape[:-3]
+        if self.detector == "box_image":
+            depth = torch.cat([depth, box_image(bbox, *depth.shape[-2:])], dim=-3)
         with computing_in(self.precision, depth.device):
             x = self.cnn(depth.reshape(-1, *depth.shape[-3:]))
-            x = torch.cat([x, bbox.reshape(-1, bbox.shape[-2] * bbox.shape[-1]).to(x.dtype)], dim=-1)
+            if self.detector == "boxes":
+                x = torch.cat([x, bbox.reshape(-1, bbox.shape[-2] * bbox.shape[-1]).to(x.dtype)], dim=-1)
             features = self.head(x)
         return features.float().reshape(*lead, -1)
 

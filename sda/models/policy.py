@@ -19,9 +19,9 @@ from dataclasses import dataclass
 import torch
 from tensordict.nn import NormalParamExtractor, TensorDictModule, TensorDictSequential
 from torch import nn
-from torchrl.modules import ActorValueOperator, ProbabilisticActor, TanhNormal, ValueOperator
+from torchrl.modules import ActorValueOperator, IndependentNormal, ProbabilisticActor, TanhNormal, ValueOperator
 
-from sda.models.config import ModelConfig, ObsShape
+from sda.models.config import ACTION_DISTS, ModelConfig, ObsShape
 from sda.models.encoders import CORES, PERCEPTION, TRAJ_ENCODERS, MLPTrajectoryEncoder
 
 SENSOR_KEYS = ("depth", "bbox", "prev_action")  # what every policy reads, deployed or not
@@ -49,7 +49,7 @@ class PolicyInputs(nn.Module):
         super().__init__()
         self.privileged = cfg.privileged_inputs
         self.perception = PERCEPTION[cfg.perception](obs.cameras, obs.height, obs.width, cfg.cnn_channels,
-                                                     cfg.perception_dim, obs.boxes, cfg.cnn_precision)
+                                                     cfg.perception_dim, obs.boxes, cfg.cnn_precision, cfg.detector)
         sizes = [PRIVILEGED_FEATURES[name][0] or cfg.latent_dim for name in self.privileged]
         extra = obs.action_dim + sum(sizes)
         self.fuse = nn.Sequential(nn.Linear(cfg.perception_dim + extra, cfg.hidden_size), nn.ReLU())
@@ -101,6 +101,36 @@ class ProximityHeads(nn.Module):
         return self.risk(embed), self.compass(embed)
 
 
+def tanh_normal_head(hidden: int, action_dim: int) -> nn.Sequential:
+    """Ours: "embed" -> the loc and a state-dependent scale (softplus) of a TanhNormal."""
+    return nn.Sequential(nn.Linear(hidden, 2 * action_dim), NormalParamExtractor())
+
+
+class HabitatGaussianHead(nn.Module):
+    """habitat-baselines' ``GaussianNet`` as its social-nav config sets it (habitat-lab
+    8785790b2, ``habitat_baselines/utils/common.py``, ``config/social_nav/social_nav.yaml``):
+    mean tanh(linear(embed)) (orthogonal init, gain 0.01), a learned log-std that does not
+    depend on the state (``use_std_param``, initialised at 0 + 0.01 noise, clamped to
+    [-5, 2]). A Normal, not squashed: the simulator clips actions to [-1, 1]."""
+
+    def __init__(self, hidden: int, action_dim: int):
+        super().__init__()
+        self.mean = nn.Linear(hidden, action_dim)
+        nn.init.orthogonal_(self.mean.weight, gain=0.01)
+        nn.init.constant_(self.mean.bias, 0.0)
+        self.log_std = nn.Parameter(torch.randn(action_dim) * 0.01)
+
+    def forward(self, embed):
+        loc = torch.tanh(self.mean(embed))
+        return loc, self.log_std.clamp(-5.0, 2.0).exp().expand_as(loc)
+
+
+# model.action_dist -> (the head, its TorchRL distribution, the distribution's kwargs)
+ACTION_HEADS = {"tanh_normal": (tanh_normal_head, TanhNormal, {"low": -1.0, "high": 1.0}),
+                "habitat": (HabitatGaussianHead, IndependentNormal, {})}
+assert tuple(ACTION_HEADS) == ACTION_DISTS
+
+
 @dataclass
 class Agent:
     actor: ProbabilisticActor  # observations -> action (through the common trunk)
@@ -140,11 +170,11 @@ def build_agent(cfg: ModelConfig, obs: ObsShape) -> Agent:
     modules["core"] = core
     common = TensorDictSequential(*[m for m in (latent, inputs, core) if m is not None])
 
-    modules["actor_head"] = nn.Sequential(nn.Linear(cfg.hidden_size, 2 * obs.action_dim), NormalParamExtractor())
+    head, distribution, kwargs = ACTION_HEADS[cfg.action_dist]
+    modules["actor_head"] = head(cfg.hidden_size, obs.action_dim)
     policy_head = ProbabilisticActor(
         TensorDictModule(modules["actor_head"], in_keys=["embed"], out_keys=["loc", "scale"]),
-        in_keys=["loc", "scale"], distribution_class=TanhNormal,
-        distribution_kwargs={"low": -1.0, "high": 1.0}, return_log_prob=True)
+        in_keys=["loc", "scale"], distribution_class=distribution, distribution_kwargs=kwargs, return_log_prob=True)
     modules["critic_head"] = nn.Linear(cfg.hidden_size, 1)
     value_head = ValueOperator(modules["critic_head"], in_keys=["embed"])
     joint = ActorValueOperator(common, policy_head, value_head)

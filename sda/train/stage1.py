@@ -53,6 +53,16 @@ def next_values(data: TensorDict, critic) -> torch.Tensor:
     return following
 
 
+def policy_stats(data: TensorDict) -> dict:
+    """What the loss terms do not show of a collected batch: the policy's action scale
+    (the distribution's scale parameter; pre-squash for the TanhNormal) and mean |action|,
+    and the spread of the advantages before any normalisation and of the value targets
+    (how much learning signal the batch carries)."""
+    return {"train/action_scale": data["scale"].mean().item(), "train/action_abs": data["action"].abs().mean().item(),
+            "train/advantage_std": data["advantage"].std().item(),
+            "train/value_target_std": data["value_target"].std().item()}
+
+
 class Stage1Trainer(SegmentedTrainer):
     def __init__(self, cfg: TrainConfig, out_dir: Path, logger: RunLogger, ranks: Ranks = Ranks()):
         algo = cfg.algo
@@ -109,6 +119,7 @@ class Stage1Trainer(SegmentedTrainer):
         with torch.no_grad():
             data["next", "state_value"] = next_values(data, self.agent.critic)
             data = self.gae(data)
+        stats.update(policy_stats(data))
         self.buffer.empty()
         self.buffer.extend(data)
         for _ in range(algo.epochs):

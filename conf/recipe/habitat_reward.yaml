@@ -1,0 +1,5 @@
+# @package _global_
+# One factor of Habitat 3.0's training: its reward (conf/env/reward/habitat.yaml) on
+# whatever task env= chose, with the project's PPO and network.
+defaults:
+  - override /env/reward: habitat
