@@ -161,3 +161,46 @@ def test_the_shapes_computed_from_the_config_are_those_of_the_built_env(row):
             assert env_shapes(sim, cfg.transforms) == ObsShape.from_specs(env.observation_spec, env.action_spec)
         finally:
             env.close()
+
+
+def test_the_box_image_lights_exactly_the_pixels_the_box_was_taken_from():
+    """model.detector=box_image (Habitat's filled-box channel): a box computed from a
+    hand-made hit mask gives back that mask's bounding rectangle, pixel for pixel; an
+    invisible box gives an empty image."""
+    from sda.models.encoders import box_image
+    from sda.sim.raycast import HIT_HUMANOID
+    from sda.transforms.detector import target_bbox
+    hit = torch.zeros(2, 24, 32, dtype=torch.uint8)
+    hit[0, 5:9, 10:21] = HIT_HUMANOID  # the target humanoid's pixels
+    hit[0, 7, 25] = HIT_HUMANOID  # one more pixel widens the box to column 25
+    hit[1, 3, 3] = HIT_HUMANOID + 1  # another humanoid: not the target
+    boxes = target_bbox(hit)
+    image = box_image(boxes, 24, 32)
+    expected = torch.zeros(2, 24, 32)
+    expected[0, 5:9, 10:26] = 1.0
+    assert torch.equal(image, expected)
+
+
+def test_habitat_detector_and_action_head_build_and_give_their_distributions():
+    """model.detector=box_image stacks one box image per camera with the depth (twice the
+    CNN's input channels, no box numbers at the head); model.action_dist=habitat is a
+    Normal with tanh on the mean and a state-independent scale near 1 at the start."""
+    from torchrl.modules import IndependentNormal
+    agent = build_agent(ModelConfig(privileged="none", detector="box_image", action_dist="habitat"), OBS)
+    perception = agent.inputs.module.perception
+    assert perception.cnn[0].in_channels == 2 * OBS.cameras
+    td = agent.actor(fake_batch())
+    assert td["loc"].abs().max() < 1 and td["scale"].shape == (3, 2)
+    assert torch.allclose(td["scale"], td["scale"][:1].expand(3, 2))  # the same for every state
+    assert torch.allclose(td["scale"], torch.ones(3, 2), atol=0.05)  # log-std initialised at 0
+    assert isinstance(agent.policy_head.get_dist(td), IndependentNormal)
+    with pytest.raises(ValueError, match="model.detector"):
+        ModelConfig(detector="mask")
+    with pytest.raises(ValueError, match="model.action_dist"):
+        ModelConfig(action_dist="beta")
+
+
+def test_checkpoints_from_before_the_detector_and_action_settings_load_as_they_were_trained():
+    from sda.checkpoint import LEGACY_DEFAULTS
+    assert LEGACY_DEFAULTS["model"]["detector"] == "boxes" == ModelConfig().detector
+    assert LEGACY_DEFAULTS["model"]["action_dist"] == "tanh_normal" == ModelConfig().action_dist
