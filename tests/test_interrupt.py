@@ -4,6 +4,7 @@ with its replay buffer."""
 
 import os
 import signal
+from pathlib import Path
 
 import pytest
 import torch
@@ -89,6 +90,36 @@ def test_an_altered_run_state_is_refused(tmp_path):
     sidecar.write_bytes(sidecar.read_bytes() + b"x")
     with pytest.raises(ValueError, match="does not match the digest"):
         stage1(tmp_path).resume()
+
+
+class MarkerPayload:
+    """A pickle that, unpickled as an object, creates a file: what a crafted sidecar of a
+    shared run directory would do with code of its own."""
+
+    def __init__(self, marker):
+        self.marker = str(marker)
+
+    def __reduce__(self):
+        return (Path(self.marker).touch, ())
+
+
+def test_a_crafted_run_state_sidecar_cannot_run_code_on_resume(tmp_path):
+    """The exact attack: a pickled object saved as the ``.run`` sidecar, and the
+    (rewritable) checkpoint edited to carry that file's digest and a mid-segment batch.
+    Resuming refuses the file, naming it, and the payload never runs."""
+    from sda.checkpoint import tree_digest
+    run, marker = tmp_path / "run", tmp_path / "payload_ran"
+    stage1(run).train()  # a finished segment checkpoint to edit
+    ckpt = stage1(run).checkpoints.latest()
+    sidecar = ckpt.with_suffix(".run")
+    torch.save(MarkerPayload(marker), sidecar)
+    state = torch.load(ckpt, weights_only=True)
+    state.update(sidecars={".run": tree_digest(sidecar)}, batch_in_segment=1, finalized=False)
+    torch.save(state, ckpt)
+    resumed = stage1(run)
+    with pytest.raises(ValueError, match=r"ckpt_000000000256\.run is not an SDA run-state file"):
+        resumed.resume()
+    assert not marker.exists()
 
 
 @pytest.mark.slow

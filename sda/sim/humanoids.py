@@ -40,6 +40,13 @@ class AvoidanceContext:
     dt: float  # seconds per step
 
 
+def generator_from_state(state: dict) -> np.random.Generator:
+    """A numpy Generator continuing from ``bit_generator.state`` (plain data)."""
+    bits = getattr(np.random, state["bit_generator"])()
+    bits.state = state
+    return np.random.Generator(bits)
+
+
 Avoidance = Callable[[np.ndarray, AvoidanceContext], np.ndarray]  # preferred (E, H, 2) -> velocities (E, H, 2)
 
 
@@ -59,6 +66,20 @@ class Humanoids:
         self.speed_factor = np.ones(shape)
         self.navs: list = [None] * num_envs
         self.rngs: list = [None] * num_envs
+
+    STATE = ("pos", "velocity", "waypoints", "n_waypoints", "next_wp", "pause", "speed_factor")
+
+    def state(self) -> dict:
+        """The humanoids' between-step state as arrays and plain data (the navigation
+        grids are the worlds', restored with them)."""
+        return {"arrays": {k: getattr(self, k).copy() for k in self.STATE},
+                "rngs": [None if g is None else g.bit_generator.state for g in self.rngs]}
+
+    def load_state(self, state: dict, navs: list):
+        for k in self.STATE:
+            setattr(self, k, np.array(state["arrays"][k], dtype=getattr(self, k).dtype))
+        self.navs = list(navs)
+        self.rngs = [None if s is None else generator_from_state(s) for s in state["rngs"]]
 
     def reset_env(self, e: int, nav, rng: np.random.Generator, starts: np.ndarray, first_fields: list):
         """Place env ``e``'s humanoids at ``starts`` and plan each one's first walk, using the

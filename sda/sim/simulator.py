@@ -20,7 +20,7 @@ import numpy as np
 
 from sda.sim.config import SimConfig
 from sda.sim.geometry import wrap_angle
-from sda.sim.humanoids import Humanoids
+from sda.sim.humanoids import Humanoids, generator_from_state
 from sda.sim.navgrid import NavGrid
 from sda.sim.orca import OrcaAvoidance
 from sda.sim.raycast import CAMERA_PRESETS, HIT_HUMANOID, MujocoDepth, camera_poses, cast_depth_columns, pixel_slopes
@@ -86,6 +86,48 @@ class SocialNavSim:
         self._boxes = np.zeros((0, 5))
         self.obs = {}
         self._all_envs = np.arange(E)
+
+    STATE = ("episode_id", "scene_index", "robot_pose", "robot_start", "start_rules_met", "forward_speed", "steps",
+             "depth", "hit")
+
+    def state(self) -> dict:
+        """Everything of the simulator that lives on between two steps, as numpy arrays and
+        plain data only, so an interrupted run stores it without pickling objects: the
+        arrays above, the episode-id streams, each env's MuJoCo integration state, the
+        humanoids and the task. The worlds are rebuilt from ``scene_index`` on load."""
+        integration = mujoco.mjtState.mjSTATE_INTEGRATION
+        physics = []
+        for world, data in zip(self.worlds, self.datas):
+            if world is None:
+                physics.append(None)
+                continue
+            out = np.empty(mujoco.mj_stateSize(world.model, integration))
+            mujoco.mj_getState(world.model, data, out, integration)
+            physics.append(out)
+        return {"arrays": {k: getattr(self, k).copy() for k in self.STATE},
+                "episode_rngs": [g.bit_generator.state for g in self._episode_rngs],
+                "physics": physics, "obs": {k: v.copy() for k, v in self.obs.items()},
+                "humans": self.humans.state(), "task": self.task.state()}
+
+    def load_state(self, state: dict):
+        """Continue from a ``state()`` of a simulator built with the same config."""
+        cfg, integration = self.cfg, mujoco.mjtState.mjSTATE_INTEGRATION
+        for k in self.STATE:
+            setattr(self, k, np.array(state["arrays"][k], dtype=getattr(self, k).dtype))
+        self._episode_rngs = [generator_from_state(g) for g in state["episode_rngs"]]
+        for e, physics in enumerate(state["physics"]):
+            if physics is None:
+                self.worlds[e] = self.datas[e] = None
+                continue
+            world = self.models.get(load_scene(cfg.split, int(self.scene_index[e]), cfg.layout), cfg.n_humans)
+            self.worlds[e], self.datas[e] = world, mujoco.MjData(world.model)
+            mujoco.mj_setState(world.model, self.datas[e], np.asarray(physics, dtype=np.float64), integration)
+            mujoco.mj_forward(world.model, self.datas[e])
+        self.humans.load_state(state["humans"], [None if w is None else w.nav for w in self.worlds])
+        self.task.load_state(state["task"])
+        self.obs = {k: np.array(v) for k, v in state["obs"].items()}
+        if all(w is not None for w in self.worlds):
+            self._refresh_boxes()
 
     def seed(self, seed: int):
         """Reseed the streams that draw each env's episode ids."""

@@ -42,6 +42,22 @@ class SocialNavTask:
         self.hist_clearance = np.zeros((E, T), dtype=np.float32)
         self.episode_metrics: list = [None] * E
 
+    STATE = ("prev_distance", "seen", "done", "reward", "terminated", "truncated", "collided", "found_steps",
+             "hist_found", "hist_distance", "hist_speed", "hist_human", "hist_visible", "hist_bearing",
+             "hist_clearance")
+
+    def state(self) -> dict:
+        """The task's between-step state as arrays and plain data."""
+        return {"arrays": {k: getattr(self, k).copy() for k in self.STATE},
+                "episode_metrics": [None if m is None else dict(m) for m in self.episode_metrics],
+                "end_on_success": bool(self.end_on_success)}
+
+    def load_state(self, state: dict):
+        for k in self.STATE:
+            setattr(self, k, np.array(state["arrays"][k], dtype=getattr(self, k).dtype))
+        self.episode_metrics = [None if m is None else dict(m) for m in state["episode_metrics"]]
+        self.end_on_success = bool(state["end_on_success"])
+
     def start(self, e: int):
         """A new episode begins in env ``e``."""
         self.seen[e] = False

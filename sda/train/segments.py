@@ -51,6 +51,23 @@ STOP_SIGNALS = (signal.SIGTERM, signal.SIGINT, signal.SIGUSR1)
 RUN_STATE = ".run"  # the sidecar of an interrupted run's env state
 
 
+def load_run_state(path: Path) -> dict:
+    """An interrupted run's ``.run`` sidecar: tensors and plain data, read with
+    ``weights_only=True`` (a file holding anything else, such as a pickled object whose
+    unpickling would run code, is refused, naming the file)."""
+    try:
+        state = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as err:  # noqa: BLE001 - anything but tensors and plain data
+        raise ValueError(f"{path} is not an SDA run-state file (torch.load with weights_only=True failed: "
+                         f"{type(err).__name__}): it is not read. Resume from an earlier checkpoint of the run "
+                         "(move this checkpoint and its sidecars away)") from None
+    if not isinstance(state, dict) or not {"env", "carrier", "carrier_shape", "torch_rng"} <= set(state):
+        raise ValueError(f"{path} is not an SDA run-state file (it lacks the env, carrier and rng state): it is "
+                         "not read. Resume from an earlier checkpoint of the run (move this checkpoint and its "
+                         "sidecars away)")
+    return state
+
+
 class TrainingInterrupted(Exception):
     """A stop signal ended the run after it wrote a checkpoint; resume continues it."""
 
@@ -288,8 +305,8 @@ class SegmentedTrainer:
         self.frames, self.segment = int(state["frames"]), int(state["segment"])
         self.batch_in_segment = int(state.get("batch_in_segment", 0))
         run_state = read_sidecar(path, state, RUN_STATE)
-        if run_state is not None:  # our own file, its digest checked: the env objects need a full unpickle
-            self.run_state = torch.load(run_state, map_location="cpu", weights_only=False)
+        if run_state is not None:  # tensors and plain data only: a crafted file cannot run code
+            self.run_state = load_run_state(run_state)
         self.logger.truncate(self.frames)
         log.info("resumed from %s at %d frames%s", path, self.frames,
                  f", batch {self.batch_in_segment} of segment {self.segment}" if self.batch_in_segment else "")
@@ -322,7 +339,7 @@ class SegmentedTrainer:
         (other collectors, several ranks) the rest of the segment gets a seed of its own."""
         if self.batch_in_segment and self.run_state is not None:
             collector.env.load_run_state(self.run_state["env"])
-            collector._carrier = self.run_state["carrier"]
+            collector._carrier = TensorDict(self.run_state["carrier"], batch_size=self.run_state["carrier_shape"])
             torch.set_rng_state(self.run_state["torch_rng"])
             self.run_state = None
             return
@@ -340,8 +357,8 @@ class SegmentedTrainer:
         state = {**self.state_dict(), "batch_in_segment": self.batch_in_segment, "interrupted": signal_name}
         sidecars = self.checkpoint_sidecars()
         if self.keeps_run_state():
-            run_state = {"env": collector.env.run_state(), "carrier": collector._carrier,
-                         "torch_rng": torch.get_rng_state()}
+            run_state = {"env": collector.env.run_state(), "carrier": collector._carrier.to_dict(),
+                         "carrier_shape": list(collector._carrier.batch_size), "torch_rng": torch.get_rng_state()}
             sidecars[RUN_STATE] = functools.partial(torch.save, run_state)
         return self.checkpoints.save(state, self.frames, sidecars)
 

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+import torch
 from torchrl.envs import Compose, InitTracker, ObservationNorm, RewardScaling, RewardSum, StepCounter, TransformedEnv
 
 from sda.config_checks import CheckedConfig
@@ -66,21 +68,46 @@ def build_transforms(cfg: TransformsConfig, sim: SimConfig) -> Compose:
     return Compose(*parts)
 
 
+def arrays_to_tensors(data):
+    """numpy arrays -> torch tensors, anywhere in nested dicts and lists (plain data kept)."""
+    if isinstance(data, np.ndarray):
+        return torch.from_numpy(data.copy())
+    if isinstance(data, dict):
+        return {k: arrays_to_tensors(v) for k, v in data.items()}
+    if isinstance(data, list):
+        return [arrays_to_tensors(v) for v in data]
+    return data
+
+
+def tensors_to_arrays(data):
+    """The inverse of ``arrays_to_tensors``."""
+    if isinstance(data, torch.Tensor):
+        return data.numpy()
+    if isinstance(data, dict):
+        return {k: tensors_to_arrays(v) for k, v in data.items()}
+    if isinstance(data, list):
+        return [tensors_to_arrays(v) for v in data]
+    return data
+
+
 class SocialNavStack(TransformedEnv):
     """The batched env under its transform stack; ``set_seed`` also reseeds the noise
     transforms (TorchRL's ``TransformedEnv.set_seed`` reaches only the base env)."""
 
     def run_state(self) -> dict:
         """What of this env lives on between two steps besides the tensordict a collector
-        carries: the simulator (worlds, humanoids, task counters, episode streams), the
-        transforms' buffers and the noise streams. An interrupted training saves it so
-        that it continues mid-segment exactly where it stopped (``load_run_state``)."""
-        return {"sim": self.base_env.sim, "queue": self.base_env._queue,
+        carries: the simulator's state (``SocialNavSim.state``: arrays, physics, humanoids,
+        task counters, episode streams), the transforms' buffers and the noise streams, as
+        tensors and plain data (``torch.load(weights_only=True)`` reads it: nothing a file
+        holds is unpickled as an object). An interrupted training saves it so that it
+        continues mid-segment exactly where it stopped (``load_run_state``)."""
+        return {"sim": arrays_to_tensors(self.base_env.sim.state()), "queue": self.base_env._queue,
                 "transforms": self.transform.state_dict(),
                 "generators": [t.generator.get_state() for t in self.transform if isinstance(t, SeededTransform)]}
 
     def load_run_state(self, state: dict):
-        self.base_env.sim, self.base_env._queue = state["sim"], state["queue"]
+        self.base_env.sim.load_state(tensors_to_arrays(state["sim"]))
+        self.base_env._queue = state["queue"]
         self.transform.load_state_dict(state["transforms"])
         seeded = [t for t in self.transform if isinstance(t, SeededTransform)]
         for transform, generator_state in zip(seeded, state["generators"], strict=True):
