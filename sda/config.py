@@ -335,9 +335,37 @@ def register_configs():
         cs.store(group="sweep", name=path.stem, node=OmegaConf.load(path), package="_global_")
 
 
+def unknown_keys(node: DictConfig, prefix: str = "") -> list[str]:
+    """Keys of a composed node that its dataclass schema does not have. Hydra refuses a
+    misspelt ``key=value``, but ``+key=value`` (and ``++key``) adds the key without the
+    schema's check, and ``OmegaConf.to_object`` keeps it as a stray attribute that nothing
+    reads: the run would go on as if it had not been typed."""
+    schema = OmegaConf.get_type(node)
+    if not dataclasses.is_dataclass(schema):
+        return []  # a free-form dict field (algo.slurm): any key goes
+    known = {f.name for f in dataclasses.fields(schema)}
+    out = []
+    for key in node.keys():
+        path = f"{prefix}{key}"
+        if key not in known:
+            out.append(path)
+        elif isinstance(node._get_node(key), DictConfig):
+            out += unknown_keys(node[key], f"{path}.")
+    return out
+
+
+def checked_object(node: DictConfig):
+    """``OmegaConf.to_object`` of a composed node, refusing any key its schema lacks."""
+    unknown = unknown_keys(node)
+    if unknown:
+        raise ValueError(f"unknown config key(s) {unknown}: no such setting (a '+' adds a key without Hydra's "
+                         "check, so a misspelt one would be ignored); `--cfg job` lists every key")
+    return OmegaConf.to_object(node)
+
+
 def train_config(node: DictConfig) -> TrainConfig:
     """The typed, validated training config of a composed Hydra node."""
-    cfg = OmegaConf.to_object(node)
+    cfg = checked_object(node)
     total, per_segment = cfg.batches
     batch = cfg.frames_per_batch
     if total * batch != cfg.total_frames:
@@ -351,4 +379,4 @@ def train_config(node: DictConfig) -> TrainConfig:
 
 def eval_config(node: DictConfig) -> EvalConfig:
     """The typed, validated evaluation config of a composed Hydra node."""
-    return OmegaConf.to_object(node)
+    return checked_object(node)

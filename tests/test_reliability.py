@@ -19,6 +19,28 @@ from sda.sim.config import make_config
 from sda.sim.simulator import SocialNavSim
 
 
+# ------------------------------------------------------------------ typed keys
+@pytest.mark.parametrize("app, overrides, unknown", [
+    ("config", ["+algo.lrr=1"], ["algo.lrr"]), ("config", ["+model.foo=1"], ["model.foo"]),
+    ("config", ["+env.max_stepz=5"], ["env.max_stepz"]), ("config", ["++algo.lrr=1"], ["algo.lrr"]),
+    ("config", ["+bogus_key=1", "+env.reward.folow=2"], ["env.reward.folow", "bogus_key"]),
+    ("evaluate", ["+episodez=3"], ["episodez"]), ("evaluate", ["+env.foo=1"], ["env.foo"])])
+def test_a_key_added_with_plus_that_the_schema_lacks_is_refused_by_name(app, overrides, unknown):
+    """Hydra refuses ``algo.lrr=1`` and suggests ``+algo.lrr=1``, which it then accepts
+    without the schema's check: the typed config must refuse it, or the run goes on as if
+    it had not been typed. Free-form dict fields (algo.slurm) still take any key."""
+    from hydra import compose, initialize_config_dir
+
+    from sda.config import eval_config, register_configs, train_config
+    from sda.resources import config_dirs
+    register_configs()
+    build = train_config if app == "config" else eval_config
+    with initialize_config_dir(str(config_dirs()[0]), version_base=None):
+        with pytest.raises(ValueError, match=re.escape(f"unknown config key(s) {unknown}")):
+            build(compose(app, overrides))
+        assert train_config(compose("config", ["+algo.slurm.partition=gpu"])).algo.slurm == {"partition": "gpu"}
+
+
 # ------------------------------------------------------------------ run directories
 def test_a_fresh_start_over_an_existing_run_refuses_and_resume_is_allowed(tmp_path):
     Checkpoints(tmp_path / "checkpoints").save({"model": {}, "config": {}, "frames": 64}, 64)
