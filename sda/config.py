@@ -25,7 +25,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from sda.config_checks import CheckedConfig
 from sda.models.config import ModelConfig, Stage2Config
-from sda.resources import config_dirs
+from sda.resources import check_memory, config_dirs
 from sda.sim.config import SimConfig
 from sda.transforms.stack import TransformsConfig
 
@@ -134,29 +134,6 @@ def check_device(device: str) -> None:
     index = torch.device(device).index
     if kind == "cuda" and index is not None and index >= torch.cuda.device_count():
         raise ValueError(f"device={device!r} but only {torch.cuda.device_count()} CUDA device(s) are visible")
-
-
-SUB_ENV_MIB = 2.5  # resident memory of one simulated sub-env (benchmarks/sim_speed.py, docs/benchmarks.md)
-
-
-def available_mib() -> float | None:
-    """The memory the kernel says new allocations can get (``MemAvailable``), or None."""
-    try:
-        for line in open("/proc/meminfo"):
-            if line.startswith("MemAvailable:"):
-                return int(line.split()[1]) / 1024
-    except OSError:
-        pass
-    return None
-
-
-def check_memory(key: str, sub_envs: int) -> None:
-    """Refuse, naming ``key``, a number of sub-envs whose simulators alone would not fit in
-    this machine's available memory (they would swap or be killed, after minutes of building)."""
-    need, free = sub_envs * SUB_ENV_MIB, available_mib()
-    if free is not None and need > free:
-        raise ValueError(f"{key} asks for {sub_envs:,} sub-envs in this process, about {need / 1024:,.1f} GiB of "
-                         f"simulator memory ({SUB_ENV_MIB} MiB each), and {free / 1024:,.1f} GiB are available")
 
 
 STAGES = (1, 2)  # 1: PPO with privileged inputs; 2: the adapter, on a frozen stage-1 policy

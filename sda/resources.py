@@ -1,4 +1,5 @@
-"""Where the configs live, read without Hydra (the bottom layer: it imports nothing of SDA).
+"""Where the configs live, read without Hydra, and what this machine can hold (the bottom
+layer: it imports nothing of SDA).
 
 A checkout keeps the Hydra configs in its top-level ``conf/`` and the sweep files in
 ``sweeps/``; an installed wheel carries both inside the package (``sda/conf``,
@@ -12,6 +13,28 @@ from __future__ import annotations
 from pathlib import Path
 
 from omegaconf import OmegaConf
+
+SUB_ENV_MIB = 2.5  # resident memory of one simulated sub-env (benchmarks/sim_speed.py, docs/benchmarks.md)
+
+
+def available_mib() -> float | None:
+    """The memory the kernel says new allocations can get (``MemAvailable``), or None."""
+    try:
+        for line in open("/proc/meminfo"):
+            if line.startswith("MemAvailable:"):
+                return int(line.split()[1]) / 1024
+    except OSError:
+        pass
+    return None
+
+
+def check_memory(key: str, sub_envs: int) -> None:
+    """Refuse, naming ``key``, a number of sub-envs whose simulators alone would not fit in
+    this machine's available memory (they would swap or be killed, after minutes of building)."""
+    need, free = sub_envs * SUB_ENV_MIB, available_mib()
+    if free is not None and need > free:
+        raise ValueError(f"{key} asks for {sub_envs:,} sub-envs in this process, about {need / 1024:,.1f} GiB of "
+                         f"simulator memory ({SUB_ENV_MIB} MiB each), and {free / 1024:,.1f} GiB are available")
 
 
 def config_dirs() -> tuple[Path, Path]:

@@ -388,3 +388,22 @@ def test_seeds_videos_and_sub_envs_are_checked_where_they_are_given():
         TrainConfig(algo=PPOConfig(num_envs=10_000_000, minibatches=1), total_frames=10**9, checkpoint_every=10**9)
     with pytest.raises(ValueError, match=r"num_envs asks for 10,000,000 sub-envs"):
         EvalConfig(num_envs=10_000_000, episodes=10_000_000)
+
+
+# ------------------------------------------------------------------ hangs and types
+@pytest.mark.parametrize("num_envs, error, match", [(10**7, ValueError, "num_envs asks for 10,000,000 sub-envs"),
+                                                    (2.5, TypeError, "whole number of sub-envs, got 2.5"),
+                                                    ("2", TypeError, "whole number of sub-envs, got '2'")])
+def test_the_gym_vector_env_checks_its_size_before_building(num_envs, error, match):
+    """``make_vec`` with ten million sub-envs grew without answer; a float or a string
+    failed deep inside numpy. Every simulator checks its count and memory first."""
+    with pytest.raises(error, match=match):
+        gym.make_vec("sda/SocialNavSearch-v0", num_envs=num_envs, vectorization_mode="vector_entry_point")
+
+
+@pytest.mark.parametrize("key, value", [("scene_width", [1000.0, 1000.0]), ("scene_depth", [10.0, 61.0]),
+                                        ("scene_rooms", [3, 1000])])
+def test_an_apartment_no_reset_could_search_in_time_is_refused(key, value):
+    """``env.scene_width=[1000,1000]`` hung an evaluation with no output (a 10^8-cell grid)."""
+    with pytest.raises(ValueError, match=f"env.{key}=.* is invalid: .*<= max <="):
+        make_config(**{key: value})

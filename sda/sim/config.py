@@ -104,9 +104,12 @@ class SimConfig(CheckedConfig):
         need(0 <= self.num_scenes <= SPLITS.get(self.split, (0, 0))[1], "num_scenes",
              f"split {self.split!r} has {SPLITS.get(self.split, (0, 0))[1]} scenes")
         need(1 <= self.n_humans <= 3, "n_humans", "between 1 and 3")
-        for key, low in (("scene_width", 4.0), ("scene_depth", 4.0), ("scene_rooms", 1)):
+        # the upper bounds: a 0.1 m grid of 60 x 60 m (360,000 cells) is searched at every
+        # reset; a 1 km apartment would take minutes before the first step
+        for key, low, high in (("scene_width", 4.0, 60.0), ("scene_depth", 4.0, 60.0), ("scene_rooms", 1, 64)):
             pair = getattr(self, key)
-            need(len(pair) == 2 and low <= pair[0] <= pair[1], key, f"[min, max] with {low} <= min <= max")
+            need(len(pair) == 2 and low <= pair[0] <= pair[1] <= high, key,
+                 f"[min, max] with {low} <= min <= max <= {high}")
         need(self.speed_mode in SPEED_MODES, "speed_mode", f"one of {SPEED_MODES}")
         need(self.depth_engine in DEPTH_ENGINES, "depth_engine", f"one of {DEPTH_ENGINES}")
         need(len(self.cameras) >= 1 and all(c in CAMERA_PRESETS for c in self.cameras), "cameras",

@@ -18,6 +18,7 @@ import zlib
 import mujoco
 import numpy as np
 
+from sda.resources import check_memory
 from sda.sim.config import SimConfig
 from sda.sim.geometry import wrap_angle
 from sda.sim.humanoids import Humanoids, generator_from_state
@@ -58,8 +59,11 @@ class SocialNavSim:
     numpy arrays with a leading env dimension (buffers reused between calls: copy to keep)."""
 
     def __init__(self, cfg: SimConfig, num_envs: int = 1, seed: int = 0, avoidance=None):
+        if isinstance(num_envs, bool) or not isinstance(num_envs, int | np.integer):
+            raise TypeError(f"num_envs must be a whole number of sub-envs, got {num_envs!r}")
         if num_envs < 1:
             raise ValueError(f"num_envs must be at least 1, got {num_envs}")
+        check_memory("num_envs", int(num_envs))
         self.cfg = cfg
         self.num_envs = E = num_envs
         self.cameras = [CAMERA_PRESETS[name] for name in cfg.cameras]
