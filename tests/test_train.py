@@ -2,6 +2,7 @@
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 import torch
 
@@ -365,3 +366,20 @@ def test_eval_every_logs_held_out_episode_metrics_at_the_checkpoints_that_cross_
     assert videos == ["heldout_episode0_000000000128.gif", "heldout_episode0_000000000256.gif"]
     import imageio.v2 as imageio
     assert len(imageio.mimread(tmp_path / "videos" / videos[0])) == 4  # steps 0, 5, 10 and the 12th
+
+
+def test_every_batch_logs_where_its_time_went(tmp_path):
+    """The trainer's own phase times (sda.train.timing): per batch, collect = simulate +
+    infer + plumbing, each positive, and update; the timing hooks are gone after the loop;
+    and the policy's statistics (action scale, |action|, advantage and target spread)."""
+    from sda.eval.plots import read_curve
+    t = trainer(tmp_path, frames=128)
+    t.train()
+    phases = {k: read_curve(tmp_path, f"time/{k}_ms")[1] for k in ("collect", "simulate", "infer", "plumbing",
+                                                                   "update")}
+    assert all(len(v) == 2 and (v > 0).all() for v in phases.values()), phases
+    np.testing.assert_allclose(phases["simulate"] + phases["infer"] + phases["plumbing"], phases["collect"],
+                               rtol=1e-6)
+    assert not t.policy._forward_hooks and not t.policy._forward_pre_hooks
+    for key in ("action_scale", "action_abs", "advantage_std", "value_target_std"):
+        assert (read_curve(tmp_path, f"train/{key}")[1] > 0).all(), key

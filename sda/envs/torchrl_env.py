@@ -11,6 +11,8 @@ step. ``queue_episodes(ids)`` makes the following resets replay those episodes i
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import torch
 from tensordict import TensorDict, TensorDictBase
@@ -35,6 +37,7 @@ class SocialNavTorchEnv(EnvBase):
         self.cfg = cfg
         self.sim = SocialNavSim(self.cfg, num_envs=num_envs, seed=seed)
         self._queue: list | None = None
+        self.sim_seconds = 0.0  # wall seconds inside the simulator's step and reset (the trainer's phase times)
         self._make_specs()
 
     def queue_episodes(self, episode_ids):
@@ -95,13 +98,17 @@ class SocialNavTorchEnv(EnvBase):
         if self._queue is not None:
             count = self.batch_size[0] if mask is None else int(np.count_nonzero(mask))
             ids = [self._queue.pop(0) if self._queue else IDLE_EPISODE for _ in range(count)]
+        started = time.perf_counter()
         obs = self.sim.reset(mask, episode_ids=ids)
+        self.sim_seconds += time.perf_counter() - started
         none = np.zeros(self.batch_size[0], dtype=bool)
         return self._to_td(obs, none, none, [])
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         action = tensordict.get("action").detach().cpu().numpy()
+        started = time.perf_counter()
         obs, reward, terminated, truncated = self.sim.step(action)
+        self.sim_seconds += time.perf_counter() - started
         out = self._to_td(obs, terminated, truncated, np.nonzero(terminated | truncated)[0])
         out.set("reward", torch.from_numpy(reward.copy()).reshape(self.batch_size + (1,)).to(self.device))
         return out

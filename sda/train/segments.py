@@ -43,6 +43,7 @@ from sda.envs.evaluation import evaluate_policy
 from sda.envs.recording import paint_frames, record_policy_episode
 from sda.train.distributed import Ranks, any_rank, check_in_sync
 from sda.train.logs import RunLogger
+from sda.train.timing import PhaseClock
 
 log = logging.getLogger(__name__)
 
@@ -241,7 +242,8 @@ class SegmentedTrainer:
         self.segment = 0
         self.batch_in_segment = 0  # > 0 only while resuming a run interrupted mid-segment
         self.run_state: dict | None = None  # that run's env and collector state, when it kept them
-        self.last_return = math.nan  # shown on the progress bar until an episode ends
+        self.last_return = math.nan  # the progress bar's last episode return (none until an episode ends)
+        self.phases: PhaseClock | None = None  # the batch phase times, while the loop runs
         total, per_segment = cfg.batches
         self.total_batches = max(total // ranks.world, 1)  # batches per rank
         self.segment_batches = max(per_segment // ranks.world, 1)
@@ -372,6 +374,8 @@ class SegmentedTrainer:
         with StopSignals() as stop, contextlib.ExitStack() as cleanup:
             cleanup.callback(bar.close)
             cleanup.callback(collector.shutdown)
+            self.phases = PhaseClock(self.policy, collector)
+            cleanup.callback(self.phases.close)
             batches = iter(collector)
             while self.frames < total_frames:
                 segment_start = self.frames - self.batch_in_segment * self.frames_per_batch * self.ranks.world
@@ -455,10 +459,13 @@ class SegmentedTrainer:
         self.frames += frames
         stats["time/frames_per_s"] = frames / seconds
         stats["time/collect_share"] = collect_seconds / seconds
+        if self.phases is not None:
+            stats.update(self.phases.batch(collect_seconds, seconds - collect_seconds))
         self.logger.log(stats, self.frames)
         bar.update(frames)
         self.last_return = stats.get("episode/return", self.last_return)
-        bar.set_postfix(fps=f"{stats['time/frames_per_s']:.0f}", ret=f"{self.last_return:.1f}")
+        shown = "-" if math.isnan(self.last_return) else f"{self.last_return:.1f}"
+        bar.set_postfix(fps=f"{stats['time/frames_per_s']:.0f}", ret=shown)
 
     @staticmethod
     def episode_stats(data: TensorDict) -> dict:

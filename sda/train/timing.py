@@ -1,0 +1,51 @@
+"""Where a training batch's time goes, measured by the trainer itself and logged with
+every batch (``time/*_ms``, in the CSV logs, TensorBoard and wandb alike).
+
+collect (the collector's whole batch) = simulate (inside ``SocialNavSim.step`` and
+``reset``) + infer (the collection policy's forwards) + plumbing (the rest: transforms,
+TensorDict copies, the collector's own bookkeeping); update is everything after the batch
+arrived (advantages, the PPO or adapter updates, logging). Simulate and infer are counted
+where the collector runs in this process (``algo.collector=sync``); with worker processes
+only collect and update are logged.
+"""
+
+from __future__ import annotations
+
+import time
+
+from torch import nn
+
+from sda.envs.torchrl_env import base_env
+
+
+class PhaseClock:
+    """Counts the policy's forward time (forward hooks) and reads the env's simulator
+    seconds; ``batch`` returns one batch's phases and starts the next count."""
+
+    def __init__(self, policy: nn.Module, collector):
+        env = getattr(collector, "env", None)  # only the in-process collector has one here
+        self.env = base_env(env) if env is not None and hasattr(base_env(env), "sim_seconds") else None
+        self.infer = 0.0
+        self._started = 0.0
+        self._sim_at = self.env.sim_seconds if self.env is not None else 0.0
+        self.hooks = [policy.register_forward_pre_hook(self._start), policy.register_forward_hook(self._stop)]
+
+    def _start(self, *args):
+        self._started = time.perf_counter()
+
+    def _stop(self, *args):
+        self.infer += time.perf_counter() - self._started
+
+    def batch(self, collect_seconds: float, update_seconds: float) -> dict:
+        out = {"time/collect_ms": 1000 * collect_seconds, "time/update_ms": 1000 * update_seconds}
+        if self.env is not None:
+            simulate = self.env.sim_seconds - self._sim_at
+            out |= {"time/simulate_ms": 1000 * simulate, "time/infer_ms": 1000 * self.infer,
+                    "time/plumbing_ms": 1000 * max(collect_seconds - simulate - self.infer, 0.0)}
+            self._sim_at = self.env.sim_seconds
+        self.infer = 0.0
+        return out
+
+    def close(self):
+        for hook in self.hooks:
+            hook.remove()
