@@ -407,3 +407,16 @@ def test_an_apartment_no_reset_could_search_in_time_is_refused(key, value):
     """``env.scene_width=[1000,1000]`` hung an evaluation with no output (a 10^8-cell grid)."""
     with pytest.raises(ValueError, match=f"env.{key}=.* is invalid: .*<= max <="):
         make_config(**{key: value})
+
+
+def test_a_missing_extra_names_the_extra_to_install(monkeypatch):
+    """Without scikit-learn, ``python -m sda.eval.latent`` says to install sda[analysis]
+    instead of a bare ModuleNotFoundError."""
+    import importlib
+    import sys
+    monkeypatch.setitem(sys.modules, "sklearn", None)  # as if it were not installed
+    for name in [m for m in sys.modules if m.startswith("sklearn.")]:
+        monkeypatch.setitem(sys.modules, name, None)
+    monkeypatch.delitem(sys.modules, "sda.eval.latent", raising=False)
+    with pytest.raises(ModuleNotFoundError, match=re.escape("pip install 'sda[analysis]'")):
+        importlib.import_module("sda.eval.latent")

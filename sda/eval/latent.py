@@ -35,12 +35,17 @@ from pathlib import Path
 import numpy as np
 import torch
 from matplotlib.figure import Figure  # drawn without pyplot: no global backend is touched
-from sklearn.linear_model import LogisticRegression, Ridge
-from sklearn.manifold import TSNE
-from sklearn.metrics import r2_score, silhouette_score
-from sklearn.model_selection import GroupShuffleSplit, train_test_split
-from sklearn.pipeline import make_pipeline
-from sklearn.preprocessing import StandardScaler
+
+try:
+    from sklearn.linear_model import LogisticRegression, Ridge
+    from sklearn.manifold import TSNE
+    from sklearn.metrics import r2_score, silhouette_score
+    from sklearn.model_selection import GroupShuffleSplit, train_test_split
+    from sklearn.pipeline import make_pipeline
+    from sklearn.preprocessing import StandardScaler
+except ModuleNotFoundError as missing:  # the optional "analysis" extra
+    raise ModuleNotFoundError(f"sda.eval.latent needs scikit-learn ({missing}): install the analysis extra, "
+                              "pip install 'sda[analysis]'", name=missing.name) from None
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 from tqdm import tqdm
 
