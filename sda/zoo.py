@@ -22,22 +22,15 @@ import hashlib
 from dataclasses import dataclass
 from pathlib import Path
 
-from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
 from sda.checkpoint import resolve_checkpoint
-from sda.config import apply_threads, eval_config, register_configs
 from sda.eval.paper_tables import NOISE_FRAMES, STUDY_FRAMES, STUDY_STAGE2_FRAMES, TABLES, frames_needed
 from sda.eval.report import seed_means
-from sda.eval.runner import evaluate as evaluate_config
+from sda.eval.runner import STUDY_PROTOCOL, evaluate_with
 from sda.models.loading import LoadedAgent, load_agent, trained_sensors
-from sda.resources import config_dirs
 
 ROOT = Path(__file__).resolve().parents[1]
-# How the study evaluated every row (sda.eval.study): the calibrated task's test
-# split, 10 sub-envs at a time, one thread (the committed CSVs are bit-exact at that batch
-# shape and thread count).
-EVALUATION = ["+env=search", "env.split=test", "num_envs=10", "progress=false"]
 METRICS = ("S", "SPS", "F", "CR", "ES")
 
 
@@ -251,13 +244,9 @@ def evaluate(name: str, seed: int = 0, episodes: int = 10, threads: int = 1, ove
     for the ORCA policies); ``overrides`` are more evaluate.py settings
     (``env.max_steps=500`` for a quick look)."""
     path = checkpoint(name, seed)
-    register_configs()
-    with initialize_config_dir(str(config_dirs()[0]), version_base=None):
-        cfg = eval_config(compose("evaluate", [f"agent={entry(name).agent}", f"checkpoints=[{path}]",
-                                               f"episodes={episodes}", *EVALUATION, *trained_sensors(path),
-                                               *entry(name).settings, *overrides]))
-    apply_threads(threads)
-    return evaluate_config(cfg)
+    return evaluate_with([f"agent={entry(name).agent}", f"checkpoints=[{path}]", f"episodes={episodes}",
+                          *STUDY_PROTOCOL, f"threads={threads}", *trained_sensors(path), *entry(name).settings,
+                          *overrides])
 
 
 def table() -> str:

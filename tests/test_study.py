@@ -2,7 +2,6 @@
 (``python -m sda.eval.study``)."""
 
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -183,7 +182,7 @@ def test_a_row_is_evaluated_with_the_sensors_its_runs_were_trained_with(tmp_path
     assert overrides[0] == "env.cameras=[arm,stereo_left,stereo_right]"
     assert overrides[1:] == [f"env.{key}={getattr(SIM, key)}" for key in ("depth_width", "depth_height", "hfov_deg",
                                                                             "max_depth")]
-    evaluate_study.evaluate(tmp_path / "eval_baseline_hgps", "stage1", [str(run)], 2, sys.executable,
+    evaluate_study.evaluate(tmp_path / "eval_baseline_hgps", "stage1", [str(run)], 2,
                             ["env.max_steps=30", "num_envs=2"])
     summary = json.loads((tmp_path / "eval_baseline_hgps" / "summary.json").read_text())
     assert list(summary["per_run"]) == [str(run)] and summary["episodes"] == 2

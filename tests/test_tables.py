@@ -1,4 +1,5 @@
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -134,10 +135,10 @@ def test_the_budget_table_evaluates_snapshots_of_a_run_still_training(tmp_path, 
     calls = []
     monkeypatch.setattr(paper_tables, "finalize", lambda run: pytest.fail("finalized a run still training"))
     monkeypatch.setattr(paper_tables, "trained_sensors", lambda path: calls.append(("sensors", path)) or [])
-    monkeypatch.setattr(paper_tables.subprocess, "run", lambda cmd, **kw: calls.append(cmd))
+    monkeypatch.setattr(paper_tables, "evaluate_with", lambda cmd, out: calls.append((cmd, out)))
     paper_tables.evaluate_row(later, tmp_path)
     assert calls[0] == ("sensors", tmp_path / later.checkpoint)
-    assert f"checkpoints=[{later.checkpoint}]" in calls[1] and f"hydra.run.dir={later.evaluation}" in calls[1]
+    assert f"checkpoints=[{later.checkpoint}]" in calls[1][0] and calls[1][1] == Path(later.evaluation)
     # a run evaluated at two snapshots is listed once among the runs trained for the table
     for label in ("SDA S1, 6.144M", "SDA S1, 7.168M", "Baseline, 6.144M"):
         hand_made_evaluation(tmp_path / by_label[label].evaluation, [1, 0, 1], [0, 0, 1])
@@ -169,7 +170,7 @@ def test_the_scene_table_evaluates_in_the_training_apartments_and_on_the_test_sp
     calls = []
     monkeypatch.setattr(paper_tables, "load_checkpoint", lambda path: {"finalized": True})
     monkeypatch.setattr(paper_tables, "trained_sensors", lambda path: [])
-    monkeypatch.setattr(paper_tables.subprocess, "run", lambda cmd, **kw: calls.append(cmd))
+    monkeypatch.setattr(paper_tables, "evaluate_with", lambda cmd, out: calls.append(cmd))
     paper_tables.evaluate_row(seen, tmp_path)
     command = calls[0]
     assert command.index("env.split=test") < command.index("env.split=train")

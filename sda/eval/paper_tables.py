@@ -18,10 +18,9 @@ evaluation does not exist yet is listed as not run.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import re
-import subprocess
-import sys
 from dataclasses import dataclass, field, replace
 from datetime import datetime
 from pathlib import Path
@@ -29,6 +28,7 @@ from pathlib import Path
 from sda.checkpoint import PREFIX, finalize, load_checkpoint, newest_frames, resolve_checkpoint
 from sda.eval.compute import training_seconds
 from sda.eval.paired import paired_rows, read_episodes
+from sda.eval.runner import STUDY_PROTOCOL, evaluate_with
 from sda.models.loading import trained_sensors
 
 EPISODES = 100  # the study's test episodes 0..99
@@ -349,17 +349,16 @@ def row_status(row: Row, table: Table, base: Path) -> str:
     return f"training, {frames:,} of {budget:,} frames" if frames < budget else "trained, not evaluated"
 
 
-def evaluate_row(row: Row, base: Path, python: str = sys.executable):
+def evaluate_row(row: Row, base: Path):
     """Finalize a finished run (weights only; the study's are already) and evaluate it on
     the study's test episodes with the row's settings."""
     run = base / row.run
     if not row.snapshot and not load_checkpoint(resolve_checkpoint(run)).get("finalized"):
         finalize(run)  # a snapshot is weights only already, and its run may still be training
     # paths relative to the checkout, as the study's: the episodes' "run" column names the run
-    subprocess.run([python, "-m", "sda.eval", f"agent={row.agent}", f"checkpoints=[{row.checkpoint}]",
-                    "+env=search", "env.split=test", f"episodes={EPISODES}", "num_envs=10", "progress=false",
-                    f"hydra.run.dir={row.evaluation}", *trained_sensors(base / row.checkpoint), *row.overrides],
-                   cwd=base, check=True)
+    with contextlib.chdir(base):
+        evaluate_with([f"agent={row.agent}", f"checkpoints=[{row.checkpoint}]", *STUDY_PROTOCOL, f"episodes={EPISODES}",
+                       *trained_sensors(base / row.checkpoint), *row.overrides], Path(row.evaluation))
 
 
 def cell(ours: float | None, paper: float | None) -> str:

@@ -20,14 +20,19 @@ import numpy as np
 from tqdm import tqdm
 
 from sda.checkpoint import write_files_atomically
-from sda.config import EvalConfig
+from sda.config import EvalConfig, apply_threads, eval_config, register_configs
 from sda.envs.evaluation import evaluate_policy
 from sda.envs.recording import record_policy_episode
 from sda.eval.agents import AGENTS, TRAINED_AGENTS
 from sda.eval.video import write_video
+from sda.resources import config_dirs
 from sda.sim.metrics import METRIC_NAMES
 
 log = logging.getLogger(__name__)
+# How the study, its tables and the zoo evaluate every policy (evaluate.py overrides): the
+# calibrated task's test split, 10 sub-envs at a time (the committed CSVs are bit-exact at
+# that batch shape and thread count)
+STUDY_PROTOCOL = ("+env=search", "env.split=test", "num_envs=10", "progress=false")
 
 
 def runs_of(cfg: EvalConfig) -> list:
@@ -57,6 +62,26 @@ def summarize(rows: list[dict]) -> dict:
         values = np.array([r[k] for r in rows], dtype=np.float64)
         out[k] = float(values[~np.isnan(values)].mean()) if (~np.isnan(values)).any() else float("nan")
     return out
+
+
+def evaluate_with(overrides, out: Path | None = None) -> tuple[list[dict], dict]:
+    """``evaluate.py OVERRIDES`` in this process: the same config (composed by Hydra from
+    ``conf/evaluate.yaml``), threads and evaluation, without a Hydra run directory or a
+    second Python start; the rows and summary, also written to ``out`` (``episodes.csv``,
+    ``summary.json`` and ``evaluate.log`` naming the command) when given. Relative paths
+    are taken from the current directory, as the command line takes them."""
+    from hydra import compose, initialize_config_dir
+
+    register_configs()
+    with initialize_config_dir(str(config_dirs()[0]), version_base=None):
+        cfg = eval_config(compose("evaluate", list(overrides)))
+    apply_threads(cfg.threads)
+    rows, summary = evaluate(cfg)
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        write_evaluation(out, rows, summary)
+        (out / "evaluate.log").write_text(f"python -m sda.eval {' '.join(overrides)}\n")
+    return rows, summary
 
 
 def evaluate(cfg: EvalConfig) -> tuple[list[dict], dict]:

@@ -33,11 +33,10 @@ out.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import hashlib
 import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -45,8 +44,9 @@ from omegaconf import OmegaConf
 
 from sda.checkpoint import frames_of, newest_frames
 from sda.eval.paired import paired_rows, paired_table, read_episodes
+from sda.eval.report import report as report_table
 from sda.eval.report import seed_means
-from sda.eval.runner import read_evaluation, read_summary, summary_of, write_evaluation
+from sda.eval.runner import STUDY_PROTOCOL, evaluate_with, read_evaluation, read_summary, summary_of, write_evaluation
 from sda.eval.tables import welch
 from sda.models.loading import trained_sensors
 from sda.resources import config_dirs
@@ -188,16 +188,15 @@ def evaluated_runs(eval_dir: Path, settings: dict) -> list[str]:
     return sorted(seed_means(eval_dir))
 
 
-def evaluate(eval_dir: Path, agent: str, runs: list[str], episodes: int, python: str, overrides=(), kept=()):
+def evaluate(eval_dir: Path, agent: str, runs: list[str], episodes: int, overrides=(), kept=()):
     """Evaluate ``runs`` into a fresh directory beside ``eval_dir``, add the episodes of the
     ``kept`` runs ``eval_dir`` already holds, and only then replace it, so an interrupted
     evaluation never costs the previous one and a new seed costs only its own episodes."""
     fresh = eval_dir.with_name(eval_dir.name + ".new")
     shutil.rmtree(fresh, ignore_errors=True)  # a partial one from an interrupted call
-    subprocess.run([python, "-m", "sda.eval", f"agent={agent}", f"checkpoints=[{','.join(runs)}]",
-                    "+env=search", "env.split=test", f"episodes={episodes}", "num_envs=10", "progress=false",
-                    f"hydra.run.dir={fresh}", *trained_sensors(ROOT / runs[0]), *overrides], cwd=ROOT, check=True)
-    rows, summary = read_evaluation(fresh)
+    with contextlib.chdir(ROOT):  # the runs are named from the checkout, in the episodes' "run" column too
+        rows, summary = evaluate_with([f"agent={agent}", f"checkpoints=[{','.join(runs)}]", *STUDY_PROTOCOL,
+                                       f"episodes={episodes}", *trained_sensors(ROOT / runs[0]), *overrides], fresh)
     if kept:
         old_rows, _ = read_evaluation(eval_dir)
         rows = [r for r in old_rows if r["run"] in kept] + rows
@@ -213,7 +212,6 @@ def main(argv=None):
     parser = argparse.ArgumentParser(prog="python -m sda.eval.study", description=__doc__.split("\n\n")[0])
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--redo", action="store_true", help="evaluate every row again")
-    parser.add_argument("--python", default=sys.executable)
     parser.add_argument("overrides", nargs="*", help="more evaluate.py overrides, e.g. env.max_steps=500 for a "
                         "quick look (the evaluations then differ from the study's: use --redo afterwards)")
     parser.add_argument("--budget", action="store_true",
@@ -226,14 +224,14 @@ def main(argv=None):
     out = args.out or default_out(args.episodes, args.overrides)
     print(f"evaluations and tables: {shown(out)}", flush=True)
     if args.budget:
-        print(budget_report(COMMITTED, out, args.episodes, args.python, args.overrides, replace=args.replace))
+        print(budget_report(COMMITTED, out, args.episodes, args.overrides, replace=args.replace))
         return
-    report = study_table(study_queue(), out, args.episodes, args.redo, args.python, args.overrides, args.replace)
+    report = study_table(study_queue(), out, args.episodes, args.redo, args.overrides, args.replace)
     print(report or f"no table yet: the reference row {REFERENCE!r} has no finished run")
 
 
-def study_table(jobs, out: Path, episodes: int = STUDY_EPISODES, redo: bool = False, python: str = sys.executable,
-                overrides=(), replace: bool = False) -> str:
+def study_table(jobs, out: Path, episodes: int = STUDY_EPISODES, redo: bool = False, overrides=(),
+                replace: bool = False) -> str:
     """Evaluate the rows' finished runs where needed; the table (also ``out/table.md``),
     or "" while the reference row has no finished run."""
     settings = settings_of(episodes, overrides)
@@ -253,13 +251,11 @@ def study_table(jobs, out: Path, episodes: int = STUDY_EPISODES, redo: bool = Fa
             kept = [run for run in done if run in held] if new else []
             new = new or done  # a run was taken out of the row: every run again
             print(f"{name}: evaluating {', '.join(new)} on {episodes} test episodes", flush=True)
-            evaluate(eval_dir, agent, new, episodes, python, overrides, kept)
+            evaluate(eval_dir, agent, new, episodes, overrides, kept)
         table[name] = eval_dir
     if REFERENCE not in table:
         return ""
-    report = subprocess.run([python, "-m", "sda.eval.report", *(f"{n}={d}" for n, d in table.items()),
-                             "--reference", REFERENCE, "--paper", "table1"], cwd=ROOT, check=True,
-                            capture_output=True, text=True).stdout
+    report = report_table(table, REFERENCE, paper="table1") + "\n"
     per_run = {name: seed_means(folder) for name, folder in table.items()}
     report += "\n" + goals_table({name: list(runs.values()) for name, runs in per_run.items()}) + "\n"
     report += "\n" + seeds_table(per_run) + "\n"
@@ -343,7 +339,7 @@ def goals_table(rows: dict[str, list[dict]]) -> str:
 
 
 
-def budget_report(runs: Path, out: Path, episodes: int = STUDY_EPISODES, python: str = sys.executable, overrides=(),
+def budget_report(runs: Path, out: Path, episodes: int = STUDY_EPISODES, overrides=(),
                   seed: int = 0, replace: bool = False) -> str:
     """Does the gap grow with the training budget? Each row's run of ``seed`` (under
     ``runs``) evaluated at every weights-only snapshot (``snapshot_every``) into
@@ -358,7 +354,7 @@ def budget_report(runs: Path, out: Path, episodes: int = STUDY_EPISODES, python:
             check_replaceable(eval_dir, settings, replace)
             if held_settings(eval_dir) != settings:
                 print(f"{name} at {frames:,} frames: evaluating on {episodes} test episodes", flush=True)
-                evaluate(eval_dir, agent, [shown(snapshot)], episodes, python, overrides)
+                evaluate(eval_dir, agent, [shown(snapshot)], episodes, overrides)
             evaluations.setdefault(frames, {})[name] = eval_dir
     sections = []
     for frames, rows in sorted(evaluations.items()):
