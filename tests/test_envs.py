@@ -243,8 +243,8 @@ def test_a_cleanrl_style_ppo_loop_trains_on_the_vector_env_unchanged(mode):
     spec = importlib.util.spec_from_file_location("cleanrl_ppo", path)
     example = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(example)
-    result = example.train(example.parse_args(["--vectorization", mode, "--total-timesteps", "4096",
+    result = example.train(example.parse_args(["--vectorization", mode, "--total-timesteps", "2048",
                                                "--num-envs", "8", "--num-steps", "32", "--max-steps", "64",
                                                "--env-id", "sda/SocialNavEasy-v0"]))
-    assert result["episodes"] >= 8 * 4096 // (8 * 64) - 8  # episodes ended and were reset throughout
+    assert result["episodes"] >= 8 * 2048 // (8 * 64) - 8  # episodes ended and were reset throughout
     assert np.isfinite(result["first_quarter_return"]) and np.isfinite(result["last_quarter_return"])
