@@ -270,16 +270,20 @@ def _points_across_a_wall(sim, gap=1.5):
     return None
 
 
-@pytest.mark.parametrize("found_distance,found", [("geodesic", False), ("euclidean", True)])
-def test_a_humanoid_behind_a_wall_is_found_only_by_euclidean_distance(found_distance, found):
-    sim = make_sim(1, found_distance=found_distance, max_steps=3)
+def _episode_with_a_wall(sim):
+    """The first episode id whose scene has two points across an interior wall, and them."""
     for eid in range(50):
         sim.reset(episode_ids=[eid])
         pair = _points_across_a_wall(sim)
         if pair:
-            break
-    assert pair, "no scene with an interior wall along y in the first 50 episodes"
-    (ax, ay), human = pair
+            return eid, pair
+    raise AssertionError("no scene with an interior wall along y in the first 50 episodes")
+
+
+@pytest.mark.parametrize("found_distance,found", [("geodesic", False), ("euclidean", True)])
+def test_a_humanoid_behind_a_wall_is_found_only_by_euclidean_distance(found_distance, found):
+    sim = make_sim(1, found_distance=found_distance, max_steps=3)
+    eid, ((ax, ay), human) = _episode_with_a_wall(sim)
     for _ in range(3):
         place(sim, 0, (ax, ay, 0.0), human_xy=human)  # facing +x: the humanoid, through the wall
         sim.step([[0.0, 0.0]])
@@ -292,13 +296,7 @@ def test_the_geodesic_reward_distance_goes_round_the_wall_and_is_continuous_beyo
     the reach, it is the straight line."""
     from sda.resources import env_preset
     sim = make_sim(1, reward=env_preset("habitat")["reward"], max_steps=3)
-    for eid in range(50):
-        sim.reset(episode_ids=[eid])
-        pair = _points_across_a_wall(sim)
-        if pair:
-            break
-    assert pair, "no scene with an interior wall along y in the first 50 episodes"
-    (ax, ay), human = pair
+    eid, ((ax, ay), human) = _episode_with_a_wall(sim)
     place(sim, 0, (ax, ay, 0.0), human_xy=human)
     nav = sim.worlds[0].nav
     way_round = nav.geodesic(nav.distance_field((ax, ay)), human)

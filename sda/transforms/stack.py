@@ -68,26 +68,26 @@ def build_transforms(cfg: TransformsConfig, sim: SimConfig) -> Compose:
     return Compose(*parts)
 
 
+def map_leaves(data, leaf: type, change):
+    """``change`` applied to every ``leaf`` instance anywhere in nested dicts and lists
+    (everything else kept as it is)."""
+    if isinstance(data, leaf):
+        return change(data)
+    if isinstance(data, dict):
+        return {k: map_leaves(v, leaf, change) for k, v in data.items()}
+    if isinstance(data, list):
+        return [map_leaves(v, leaf, change) for v in data]
+    return data
+
+
 def arrays_to_tensors(data):
     """numpy arrays -> torch tensors, anywhere in nested dicts and lists (plain data kept)."""
-    if isinstance(data, np.ndarray):
-        return torch.from_numpy(data.copy())
-    if isinstance(data, dict):
-        return {k: arrays_to_tensors(v) for k, v in data.items()}
-    if isinstance(data, list):
-        return [arrays_to_tensors(v) for v in data]
-    return data
+    return map_leaves(data, np.ndarray, lambda a: torch.from_numpy(a.copy()))
 
 
 def tensors_to_arrays(data):
     """The inverse of ``arrays_to_tensors``."""
-    if isinstance(data, torch.Tensor):
-        return data.numpy()
-    if isinstance(data, dict):
-        return {k: tensors_to_arrays(v) for k, v in data.items()}
-    if isinstance(data, list):
-        return [tensors_to_arrays(v) for v in data]
-    return data
+    return map_leaves(data, torch.Tensor, lambda t: t.numpy())
 
 
 class SocialNavStack(TransformedEnv):
