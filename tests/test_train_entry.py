@@ -44,18 +44,30 @@ def test_evaluate_prints_the_metrics_table_and_writes_episodes(tmp_path):
 
 @pytest.mark.slow
 def test_entry_points_reject_bad_config(tmp_path):
+    """Each entry point as a user runs it (a subprocess: the exit code and the message on
+    stderr) for an error of each stage: Hydra's composition, the agent table, the run
+    directory; the typed-config errors behind the same commands are composed in-process
+    (one Python start each would dominate the test)."""
     cases = [  # (script, overrides, what stderr must name); started at once, as the start-up dominates
-        ("evaluate.py", ["envv.split=val"], "Key 'envv' not in 'EvalConfig'"),
         ("evaluate.py", ["agent=ppo"], "agent='ppo' is unknown"),
-        ("train.py", ["+exp=traj20", "modle.hidden_size=3"], "Key 'modle' not in 'TrainConfig'"),
-        ("train.py", ["+exp=traj20", "total_frames=many"], "total_frames"),
         ("train.py", ["+exp=traj21"], "traj21"),
-        ("train.py", ["model.traj_encoder=cnn", *TINY], "traj_encoder"),
         ("train.py", [*TINY, "resume=true"], "no checkpoint under"),  # resume with nothing to resume
     ]
     procs = [subprocess.Popen([sys.executable, str(ROOT / script), *overrides, f"hydra.run.dir={tmp_path / str(i)}"],
                               cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
              for i, (script, overrides, _) in enumerate(cases)]
+    from hydra import compose, initialize_config_dir
+
+    from sda.config import eval_config, register_configs, train_config
+    register_configs()
+    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base=None):
+        for app, overrides, named in [("evaluate", ["envv.split=val"], "Could not override 'envv.split'"),
+                                      ("config", ["+exp=traj20", "modle.hidden_size=3"], "override 'modle.hidden_size'"),
+                                      ("config", ["+exp=traj20", "total_frames=many"], "total_frames"),
+                                      ("config", ["model.traj_encoder=cnn", *TINY], "traj_encoder")]:
+            build = eval_config if app == "evaluate" else train_config
+            with pytest.raises(Exception, match=named):
+                build(compose(app, overrides))
     for proc, (script, overrides, named) in zip(procs, cases):
         _, stderr = proc.communicate(timeout=600)
         assert proc.returncode != 0 and named in stderr, (script, overrides, stderr[-2000:])
@@ -161,7 +173,7 @@ def test_cluster_and_local_launcher_configs_compose(launcher, target):
 
 def sweep(*overrides, sweep_dir, wait=True):
     cmd = [sys.executable, str(ROOT / "train.py"), "-m", "+exp=traj5", *TINY, "env.max_steps=32", "seed=0,1",
-           "total_frames=1024", "checkpoint_every=256", "resume=auto", "threads=1", *overrides,
+           "total_frames=512", "checkpoint_every=128", "resume=auto", "threads=1", *overrides,
            f"hydra.sweep.dir={sweep_dir}", "hydra.sweep.subdir=seed${seed}"]
     if not wait:  # its stderr goes to a file beside the sweep: a pipe nobody reads could fill and block it
         Path(sweep_dir).parent.mkdir(parents=True, exist_ok=True)
