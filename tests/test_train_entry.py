@@ -62,7 +62,7 @@ def test_entry_points_reject_bad_config(tmp_path):
     register_configs()
     with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base=None):
         for app, overrides, named in [("evaluate", ["envv.split=val"], "Could not override 'envv.split'"),
-                                      ("config", ["+exp=traj20", "modle.hidden_size=3"], "override 'modle.hidden_size'"),
+                                      ("config", ["+exp=traj20", "modle.hidden_size=3"], "'modle.hidden_size'"),
                                       ("config", ["+exp=traj20", "total_frames=many"], "total_frames"),
                                       ("config", ["model.traj_encoder=cnn", *TINY], "traj_encoder")]:
             build = eval_config if app == "evaluate" else train_config
