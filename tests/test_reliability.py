@@ -306,6 +306,32 @@ def test_the_report_names_a_corrupt_summary_a_repeated_row_and_rows_of_other_epi
         assert re.search(message, capsys.readouterr().err)
 
 
+@pytest.mark.parametrize("change, message", [
+    ({"per_run": {}}, "'per_run' holds no run's metrics"), ({"per_run": [1, 2]}, "'per_run' holds no run's metrics"),
+    ({"per_run": {"r": {"S": 1.0}}}, r"run 'r' lacks a number for \['SPS', 'F'"),
+    ({"per_run": {"r": {k: "text" for k in ("S", "SPS", "F", "CR", "BYR", "TD", "FD", "ES")}}}, "lacks a number"),
+    ({"episodes": "100"}, r"'episodes' is '100' \(str\), not a whole number")])
+def test_the_report_names_what_is_wrong_inside_a_summary(tmp_path, capsys, change, message):
+    """A summary with no runs became an "n/a" row with exit 0; a missing metric, a list or
+    text gave Python's own errors; "100" against 100 was shown as 100 and 100."""
+    from sda.eval.report import main
+    folder = _summary(tmp_path / "a")
+    summary = json.loads((folder / "summary.json").read_text()) | change
+    (folder / "summary.json").write_text(json.dumps(summary))
+    with pytest.raises(SystemExit) as exit_:
+        main([f"A={folder}", "--reference", "A"])
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err
+    assert re.search(message, err) and "summary.json" in err, err
+
+
+def test_a_report_row_without_a_name_is_refused(tmp_path, capsys):
+    from sda.eval.report import main
+    with pytest.raises(SystemExit):
+        main([f"={_summary(tmp_path / 'a')}", "--reference", "A"])
+    assert "has no name: give NAME=EVAL_DIR" in capsys.readouterr().err
+
+
 # ------------------------------------------------------------------ full disks, quiet waste
 def test_an_evaluation_onto_a_full_disk_names_the_path_and_leaves_nothing(tmp_path, monkeypatch):
     import errno
@@ -420,3 +446,12 @@ def test_a_missing_extra_names_the_extra_to_install(monkeypatch):
     monkeypatch.delitem(sys.modules, "sda.eval.latent", raising=False)
     with pytest.raises(ModuleNotFoundError, match=re.escape("pip install 'sda[analysis]'")):
         importlib.import_module("sda.eval.latent")
+
+
+@pytest.mark.parametrize("key, value", [("success_follow_steps", -5), ("yield_speed", -1.0), ("human_speed", 1e30),
+                                        ("max_lin_vel", 100.0), ("backup_yield_distance", 0.0)])
+def test_a_task_setting_outside_what_its_metric_means_is_refused(key, value):
+    """``env.human_speed=1e30`` scored S = 1.0; negative follow steps or yield speed were
+    accepted and changed ES and BYR without a word."""
+    with pytest.raises(ValueError, match=f"env.{key}="):
+        make_config(**{key: value})

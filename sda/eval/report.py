@@ -40,6 +40,8 @@ def parse_row(spec: str) -> tuple[str, Path]:
     if "=" not in spec:
         raise ValueError(f"row {spec!r}: give NAME=EVAL_DIR (an evaluate.py output directory)")
     name, folder = spec.split("=", 1)
+    if not name.strip():
+        raise ValueError(f"row {spec!r} has no name: give NAME=EVAL_DIR")
     summary = Path(folder) / "summary.json"
     if not summary.is_file():
         raise FileNotFoundError(f"row {name!r}: {summary} does not exist (run evaluate.py into {folder} first)")

@@ -24,6 +24,7 @@ from sda.config import EvalConfig, apply_threads, eval_config, register_configs
 from sda.envs.evaluation import evaluate_policy
 from sda.envs.recording import record_policy_episode
 from sda.eval.agents import AGENTS, TRAINED_AGENTS
+from sda.eval.tables import TABLE_METRICS
 from sda.eval.video import write_video
 from sda.resources import config_dirs
 from sda.sim.metrics import METRIC_NAMES
@@ -150,7 +151,20 @@ def read_summary(folder: Path) -> dict:
     missing = [k for k in ("per_run", "split", "episodes") if not isinstance(summary, dict) or k not in summary]
     if missing:
         raise ValueError(f"{path} is not an evaluate.py summary (it lacks {missing})")
+    per_run, episodes = summary["per_run"], summary["episodes"]
+    if not isinstance(episodes, int) or isinstance(episodes, bool):
+        raise ValueError(f"{path}: 'episodes' is {episodes!r} ({type(episodes).__name__}), not a whole number")
+    if not isinstance(per_run, dict) or not per_run:
+        raise ValueError(f"{path}: 'per_run' holds no run's metrics ({per_run!r}): evaluate into that directory again")
+    for run, means in per_run.items():
+        bad = [k for k in TABLE_METRICS if not isinstance(means, dict) or not _is_number(means.get(k))]
+        if bad:
+            raise ValueError(f"{path}: run {run!r} lacks a number for {bad}: evaluate into that directory again")
     return summary
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
 
 
 def _number_or_text(value: str) -> float | str:

@@ -119,6 +119,14 @@ class SimConfig(CheckedConfig):
         need(0 < self.hfov_deg < 180, "hfov_deg", "strictly between 0 and 180")
         for key in ("human_speed", "max_lin_vel", "max_ang_vel", "max_depth"):
             need(getattr(self, key) > 0, key, "must be positive")
+        # Upper bounds far above any person or robot: past them a 0.04 s step moves farther
+        # than the 0.5 m the collision and band checks resolve (a humanoid at 1e30 m/s was
+        # "found" and "followed" in every episode)
+        for key, most in (("human_speed", 5.0), ("max_lin_vel", 5.0), ("max_ang_vel", 20.0)):
+            need(getattr(self, key) <= most, key, f"at most {most:g} (m/s or rad/s)")
+        need(self.success_follow_steps >= 1, "success_follow_steps", "at least 1 found step")
+        need(self.yield_speed >= 0, "yield_speed", "m/s, >= 0")
+        need(self.backup_yield_distance > 0, "backup_yield_distance", "metres, > 0")
         need(self.max_steps >= 1, "max_steps", "at least 1")
         need(0 <= self.pause_min_steps <= self.pause_max_steps, "pause_min_steps",
              "0 <= pause_min_steps <= pause_max_steps")
