@@ -11,23 +11,23 @@ import sda.zoo as zoo
 def test_the_zoo_lists_every_committed_policy_with_its_metrics(capsys):
     zoo.main(["list"])
     out = capsys.readouterr().out
-    for name, item in zoo.ZOO.items():
+    for name, item in zoo.registry().items():
         for seed in item.sha256:
             means = item.metrics(seed)
             assert f"| `{name}` | {seed} | {item.agent} | {item.row} | {means['S']:.2f} | {means['SPS']:.2f} |" in out
-    assert sum(len(item.sha256) for item in zoo.ZOO.values()) == 51  # every finished run of the study and tables
+    assert sum(len(item.sha256) for item in zoo.registry().values()) == 51  # every finished run of the study and tables
 
 
 def test_every_zoo_checkpoint_matches_its_sha256_and_bad_names_are_refused(tmp_path, monkeypatch):
-    for name, item in zoo.ZOO.items():
+    for name, item in zoo.registry().items():
         for seed in item.sha256:
             assert zoo.checkpoint(name, seed).is_file()
     with pytest.raises(ValueError, match="'sda' is not in the zoo; its policies are"):
         zoo.load("sda")
     with pytest.raises(ValueError, match=r"seed=7 is not in the zoo for this policy; its seeds are \[0\]"):
         zoo.load("sda_stage1_paper_frame", seed=7)
-    changed = zoo.ZooEntry(**{**zoo.ZOO["baseline"].__dict__, "sha256": {0: "0" * 64}})
-    monkeypatch.setitem(zoo.ZOO, "baseline", changed)
+    changed = zoo.ZooEntry(**{**zoo.registry()["baseline"].__dict__, "sha256": {0: "0" * 64}})
+    monkeypatch.setitem(zoo.registry(), "baseline", changed)
     with pytest.raises(ValueError, match="not the zoo's 0000"):
         zoo.checkpoint("baseline", 0)
 
@@ -39,7 +39,7 @@ def test_a_zoo_policy_replays_its_committed_test_episodes_exactly(name):
     follow steps) exactly; distances to 1e-4 relative: the committed CSVs were written on
     an AVX-512 or AVX2 CPU, and another CPU's float kernels round differently. The budget
     policy's evaluation loaded a snapshot: its final, weights-only file must play the same."""
-    item = zoo.ZOO[name]
+    item = zoo.registry()[name]
     rows, _ = zoo.evaluate(name, seed=0, episodes=10)
     evaluated = item.evaluated or str(item.run(0).relative_to(zoo.ROOT))
     committed = [r for r in csv.DictReader(open(zoo.ROOT / item.evaluation / "episodes.csv"))
@@ -76,5 +76,27 @@ def test_the_readme_summary_names_the_study_policies_and_counts_the_rest():
     summary = zoo.summary()
     assert "| `sda_stage1` | stage1 | 3 | SDA S1 (GT traj) |" in summary
     assert "| `traj1_robot` |" not in summary  # a paper-table policy: counted, not listed
-    tables = sum(not item.sweep.startswith("study") for item in zoo.ZOO.values())
+    tables = sum(not item.sweep.startswith("study") for item in zoo.registry().values())
     assert tables > 0 and f"and {tables} policies of the paper's other tables" in summary
+
+
+def test_the_zoo_imports_and_lists_where_its_weights_are_looked_for_without_a_checkout(tmp_path, monkeypatch):
+    """An installed package has no results/: importing the zoo reads nothing from disk, and
+    listing says where the weights are looked for and that they are not there."""
+    import subprocess
+    import sys
+    probe = ("from omegaconf import OmegaConf\nloads = []\nreal = OmegaConf.load\n"
+             "OmegaConf.load = lambda path: loads.append(str(path)) or real(path)\n"
+             "import sda.zoo\nprint('overrides read at import:', sum('overrides.yaml' in p for p in loads))")
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, cwd=tmp_path, timeout=300)
+    assert out.returncode == 0 and "overrides read at import: 0" in out.stdout, out.stderr
+    monkeypatch.setattr(zoo, "ROOT", tmp_path)  # as a wheel sees it: no results/ beside the package
+    zoo.registry.cache_clear()
+    try:
+        listing = zoo.locations()
+        assert f"looked for under {tmp_path / 'results'} (not here" in listing
+        assert "| `baseline` | 0 | stage1 | Baseline | not here |" in listing
+        with pytest.raises(FileNotFoundError, match="python -m sda.zoo list"):
+            zoo.checkpoint("baseline", 0)
+    finally:
+        zoo.registry.cache_clear()
