@@ -121,6 +121,34 @@ def test_record_video_records_an_episode_of_the_rendered_env(tmp_path):
     assert plain.render() is None  # no render_mode: nothing drawn
 
 
+def test_a_video_clip_across_episodes_of_different_apartments_keeps_one_frame_size(tmp_path):
+    """Frames are drawn at the size of the task's largest apartment, so a RecordVideo
+    clip by step count that spans an episode boundary (two apartments of different
+    shapes) is written: before, the frame height followed the apartment (267-431 px) and
+    MoviePy refused the clip."""
+    from gymnasium.wrappers import RecordVideo
+    env = gym.make("sda/SocialNavSearch-v0", render_mode="rgb_array", split="test", max_steps=8, max_episode_steps=8)
+    shapes = set()
+    for eid in range(4):
+        env.reset(options={"episode_id": eid})
+        shapes.add(env.render().shape)
+    assert len(shapes) == 1  # one frame size for all four
+    sizes = set()
+    for eid in range(4):
+        env.reset(options={"episode_id": eid})
+        sizes.add(tuple(env.unwrapped.sim.worlds[0].scene.size))
+    assert len(sizes) > 1  # the apartments do differ
+    env = RecordVideo(env, str(tmp_path), step_trigger=lambda step: step == 0, video_length=12)
+    env.reset(options={"episode_id": 0})
+    for _ in range(14):  # 8 steps, a reset into episode 1, 6 more: the clip spans both
+        _, _, terminated, truncated, _ = env.step(np.array([0.5, 0.2], np.float32))
+        if terminated or truncated:
+            env.reset(options={"episode_id": 1})
+    env.close()
+    (video,) = tmp_path.glob("*.mp4")
+    assert video.stat().st_size > 1000
+
+
 def test_the_spec_gives_each_id_its_episode_length():
     assert gym.spec(sda.ENV_ID).max_episode_steps == 1500
     assert gym.spec("sda/SocialNavEasy-v0").max_episode_steps == 128

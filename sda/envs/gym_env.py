@@ -69,8 +69,10 @@ class SocialNavEnv(gym.Env):
         if self.render_mode != "rgb_array" or self._last is None:
             return None
         if self._painter is None:
+            # the largest apartment of the task's layout: every episode's frames have one size
             self._painter = FramePainter(self.sim.worlds[0].scene, with_depth=True, hfov_deg=self.cfg.hfov_deg,
-                                         max_depth=self.cfg.max_depth)
+                                         max_depth=self.cfg.max_depth,
+                                         view=(self.cfg.scene_width[1], self.cfg.scene_depth[1]))
         frame = sim_frame(self.sim, int(self.sim.steps[0]), self._last["hit_id"][0], self._last["behaviour"][0],
                           self._last["depth"][0, 0])
         return self._painter.paint(frame, np.array(self._trail))
