@@ -46,3 +46,23 @@ def test_a_frame_strip_shows_the_chosen_moments_side_by_side(tmp_path):
     assert picture.shape[1] == 3 * 3 * 80  # three panels of 3 in at 80 dpi
     thirds = np.split(picture[..., :3].astype(float), 3, axis=1)
     assert np.abs(thirds[0] - thirds[2]).max() > 0  # the first and last moments differ
+
+
+def test_tensorboard_gets_the_held_out_video_with_the_pinned_packages(tmp_path):
+    """The held-out video reaches TensorBoard (an animated GIF in an image summary, as
+    torch's add_video writes one) although moviepy 2 has no ``moviepy.editor``."""
+    import numpy as np
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    from sda.train.logs import RunLogger
+    logger = RunLogger(tmp_path, "t", ["csv", "tensorboard"], progress=False)
+    frames = [np.full((40, 60, 3), 20 * i, np.uint8) for i in range(6)]
+    logger.log_video("heldout/episode0", frames, step=128)
+    logger.close()
+    (events,) = tmp_path.rglob("events.out.tfevents*")
+    accumulator = EventAccumulator(str(events.parent))
+    accumulator.Reload()
+    (image,) = accumulator.Images("heldout/episode0")
+    assert (image.step, image.width, image.height) == (128, 60, 40)
+    assert image.encoded_image_string.startswith(b"GIF89a")
+    assert (tmp_path / "videos" / "heldout_episode0_000000000128.gif").is_file()

@@ -26,6 +26,19 @@ log = logging.getLogger(__name__)
 WANDB_ID_FILE = "wandb_run_id.txt"
 
 
+def tensorboard_gif(writer, name: str, images: list, step: int, fps: int):
+    """A video in TensorBoard as its own ``add_video`` writes one (an animated GIF in an
+    image summary, shown in the Images tab), encoded here with imageio: torch's writer
+    encodes with ``moviepy.editor``, which moviepy 2 no longer has."""
+    from tensorboard.compat.proto.summary_pb2 import Summary
+
+    gif = imageio.mimwrite("<bytes>", images, format="GIF", duration=1000 / fps, loop=0)
+    height, width, channels = np.asarray(images[0]).shape
+    image = Summary.Image(height=height, width=width, colorspace=channels, encoded_image_string=gif)
+    writer.file_writer.add_summary(Summary(value=[Summary.Value(tag=name, image=image)]), step)
+    writer.flush()
+
+
 class RunLogger:
     def __init__(self, out_dir: Path, exp_name: str, backends, project: str = "sda", wandb_mode: str = "",
                  progress: bool = True, config: dict | None = None, group: str | None = None, tags=()):
@@ -69,9 +82,12 @@ class RunLogger:
         imageio.mimsave(videos / f"{name.replace('/', '_')}_{step:012d}.gif", images, duration=1000 / fps, loop=0)
         clip = torch.from_numpy(np.stack(images)).permute(0, 3, 1, 2).unsqueeze(0)  # (1, T, C, H, W)
         for logger in self.loggers[1:]:
+            if type(logger).__name__ == "TensorboardLogger":
+                tensorboard_gif(logger.experiment, name, images, step, fps)
+                continue
             try:
                 logger.log_video(name, clip, step=step, fps=fps)
-            except ImportError as err:  # TensorBoard encodes with moviepy, an optional package
+            except ImportError as err:
                 log.warning("%s cannot log videos here (%s); the GIF is in %s", type(logger).__name__, err, videos)
 
     def truncate(self, max_step: int):
