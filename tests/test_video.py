@@ -51,7 +51,6 @@ def test_a_frame_strip_shows_the_chosen_moments_side_by_side(tmp_path):
 def test_tensorboard_gets_the_held_out_video_with_the_pinned_packages(tmp_path):
     """The held-out video reaches TensorBoard (an animated GIF in an image summary, as
     torch's add_video writes one) although moviepy 2 has no ``moviepy.editor``."""
-    import numpy as np
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
     from sda.train.logs import RunLogger
