@@ -190,6 +190,14 @@ class TrainConfig(CheckedConfig):
         self.require(self.eval_every >= 0, "eval_every", "0 (none) or env steps between held-out evaluations")
         self.require(self.eval_episodes >= 1, "eval_episodes", "at least 1 val-split episode")
         self.require(self.eval_video_steps >= 0, "eval_video_steps", "0 (no video) or the steps to record")
+        # stage 2 collects with one in-process collector (stage2.num_envs x stage2.rollout_steps):
+        # PPO's collection settings would be ignored there, so they are refused by name
+        for key, default in (("collector", "sync"), ("workers", 1)):
+            value = getattr(self.algo, key)
+            if self.stage == 2 and value != default:
+                raise ValueError(f"algo.{key}={value!r} does not apply to stage=2: stage 2 collects in this "
+                                 f"process (algo.{key}={default!r}) with its own stage2.num_envs and "
+                                 "stage2.rollout_steps; leave algo.collector and algo.workers out")
         self.require(self.stage == 1 or bool(self.stage1_checkpoint or self.init_from), "stage1_checkpoint",
                      "stage=2 needs stage1_checkpoint=PATH (a checkpoint file or a stage-1 run directory), "
                      "or init_from=a stage-2 run to fine-tune")

@@ -455,3 +455,13 @@ def test_a_task_setting_outside_what_its_metric_means_is_refused(key, value):
     accepted and changed ES and BYR without a word."""
     with pytest.raises(ValueError, match=f"env.{key}="):
         make_config(**{key: value})
+
+
+@pytest.mark.parametrize("setting", [{"collector": "overlapped"}, {"collector": "multi_sync", "workers": 2}])
+def test_stage2_refuses_collection_settings_it_would_ignore(setting):
+    """Stage 2 collects with its own in-process collector: ``algo.collector`` and
+    ``algo.workers`` were silently ignored there; they are refused by name."""
+    from sda.config import PPOConfig, TrainConfig
+    with pytest.raises(ValueError, match=f"algo.collector={setting['collector']!r} does not apply to stage=2"):
+        TrainConfig(stage=2, stage1_checkpoint="RUN", algo=PPOConfig(**setting))
+    assert TrainConfig(stage=2, stage1_checkpoint="RUN").stage == 2
