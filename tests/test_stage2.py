@@ -171,8 +171,16 @@ def test_every_reader_sees_a_setting_a_stage1_checkpoint_predates_as_its_legacy_
         stage2(tmp_path, stage1_run)
     with pytest.raises(ValueError, match=refused):
         fine_tune()
-    assert stage2(tmp_path, stage1_run, transforms=current).stage1 is not None
+    assert loaded_stage1_weights(stage2(tmp_path, stage1_run, transforms=current), stage1_run)
     assert fine_tune(transforms=current).frames == 0
+
+
+def loaded_stage1_weights(trainer, stage1_run) -> bool:
+    """Whether the stage-2 trainer's frozen policy holds exactly the stage-1 run's newest weights."""
+    from sda.checkpoint import Checkpoints
+    saved = load_checkpoint(Checkpoints(stage1_run / "checkpoints").latest())["model"]
+    weights = trainer.stage1.modules.state_dict()
+    return weights.keys() == saved.keys() and all(torch.equal(v.cpu(), saved[k]) for k, v in weights.items())
 
 
 def test_a_checkpoint_from_before_cnn_precision_reads_as_float32(tmp_path, stage1_run):
@@ -190,9 +198,9 @@ def test_a_checkpoint_from_before_cnn_precision_reads_as_float32(tmp_path, stage
     checkpoints.save(state, 128)
     model = load_checkpoint(checkpoints.latest())["config"]["model"]
     assert (model["cnn_precision"], model["perception"], model["core_layers"]) == ("float32", "small", 1)
-    assert stage2(tmp_path, stage1_run).stage1 is not None
+    assert loaded_stage1_weights(stage2(tmp_path, stage1_run), stage1_run)
     bf16 = dataclasses.replace(MODEL, cnn_precision="bfloat16")
-    assert stage2(tmp_path / "bf16", stage1_run, model=bf16).stage1 is not None
+    assert loaded_stage1_weights(stage2(tmp_path / "bf16", stage1_run, model=bf16), stage1_run)
 
 
 def test_stage2_refuses_a_stage2_checkpoint_as_its_stage1(tmp_path, stage1_run):

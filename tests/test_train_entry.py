@@ -155,11 +155,13 @@ def test_every_sweep_file_composes_into_a_valid_config(name):
     with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base=None):
         if command == "train.py":
             extra = ["+exp=traj20", "init_from=RUN"] if name == "noise_finetune" else []
-            node = compose("config", overrides=[f"+sweep={name}", *first, *extra])
-            assert train_config(node).seed >= 0
+            cfg = train_config(compose("config", overrides=[f"+sweep={name}", *first, *extra]))
         else:
-            node = compose("evaluate", overrides=[f"+sweep={name}", *first])
-            assert eval_config(node).episodes >= 1
+            cfg = eval_config(compose("evaluate", overrides=[f"+sweep={name}", *first]))
+    settings = yaml.safe_load(text)
+    for key in ("total_frames", "checkpoint_every", "episodes", "eval_episodes"):  # the file's own settings hold
+        if key in settings:
+            assert getattr(cfg, key) == settings[key], key
 
 
 @pytest.mark.parametrize("launcher,target", [("slurm", "submitit_launcher.SlurmLauncher"),
