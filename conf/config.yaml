@@ -7,20 +7,8 @@ defaults:
   - algo: ppo
   - logger: offline
   - _self_
-
-exp_name: default
-stage: 1
-total_frames: 20000
-checkpoint_every: 10000
-# held-out evaluation (deterministic, val episodes 0..7) at the first checkpoint after every
-# 409,600 frames: heldout/S, F, ... beside the training curves (about 8 % of the wall time
-# of a default stage-1 run on 2 cores: docs/benchmarks.md)
-eval_every: 409600
-eval_episodes: 8
-eval_video_steps: 250  # and a 10-s video of val episode 0's first 250 steps (RUN/videos/, wandb, TensorBoard)
-resume: false
-seed: 0
-device: cpu
+# Every default is in the schema's dataclasses (sda/config.py and the section classes it
+# names); this file chooses the groups and says only what differs (nothing, here).
 
 hydra:
   job:

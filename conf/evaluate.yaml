@@ -2,12 +2,7 @@
 defaults:
   - eval_schema
   - _self_
-
-agent: heuristic
-episodes: 8
-num_envs: 4
-env:
-  split: test
+# Every default is EvalConfig's (sda/config.py): the heuristic expert, 8 test episodes.
 
 hydra:
   job:

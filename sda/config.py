@@ -103,9 +103,9 @@ class LoggerConfig(CheckedConfig):
 
     backends: list[str] = field(default_factory=lambda: ["csv", "wandb"])  # CSV always works offline
     project: str = "sda"  # wandb project
-    # the config decides; "" leaves it to the environment's WANDB_MODE, else offline (no
-    # account or network needed). conf/logger/offline.yaml, the default group, says offline.
-    wandb_mode: str = ""
+    # the config decides: offline (no account or network needed), online or disabled; ""
+    # leaves it to the environment's WANDB_MODE, else offline
+    wandb_mode: str = "offline"
     progress: bool = True  # a tqdm bar with frames/s and ETA
 
     def validate(self):
@@ -150,10 +150,13 @@ class TrainConfig(CheckedConfig):
     checkpoint_every: int = 10_000  # env steps between checkpoints, rounded down to whole batches
     # env steps between held-out evaluations (deterministic, val-split episodes
     # 0..eval_episodes-1, logged as heldout/S, F, ...), at the first checkpoint at or after
-    # each multiple; 0: none
-    eval_every: int = 0
+    # each multiple; 0: none. 409,600: about 8 % of the wall time of a default stage-1 run on
+    # 2 cores (docs/benchmarks.md)
+    eval_every: int = 409_600
     eval_episodes: int = 8
-    eval_video_steps: int = 0  # with each held-out evaluation, a video of val episode 0's first steps; 0: none
+    # with each held-out evaluation, a video of val episode 0's first steps (RUN/videos/,
+    # wandb, TensorBoard); 250 steps: 10 s; 0: none
+    eval_video_steps: int = 250
     snapshot_every: int = 0  # env steps between weights-only snapshots that are kept for good
     # (checkpoints/snapshots/, to evaluate a run along its budget); 0: none; a multiple of checkpoint_every
     # true: continue from the run directory's newest checkpoint; "auto": continue when the run

@@ -224,3 +224,46 @@ def test_a_sweep_stopped_by_sigterm_and_started_again_finishes_every_job_on_the_
             for scalar in ("train/loss_objective", "episode/return"):
                 assert curve(tmp_path / name / f"seed{seed}", scalar) == curve(tmp_path / "whole" / f"seed{seed}",
                                                                                 scalar), (name, seed, scalar)
+
+
+def restated_defaults(node: dict, default, prefix: str = "") -> list[str]:
+    """Keys of a YAML node whose value equals the dataclass ``default``'s (recursively)."""
+    import dataclasses
+    out = []
+    for key, value in node.items():
+        if key in ("defaults", "hydra"):
+            continue
+        assert hasattr(default, key), f"{prefix}{key} is not a field of {type(default).__name__}"
+        field_default = getattr(default, key)
+        if dataclasses.is_dataclass(field_default) and isinstance(value, dict):
+            out += restated_defaults(value, field_default, f"{prefix}{key}.")
+        elif value == field_default:
+            out.append(f"{prefix}{key}")
+    return out
+
+
+def test_no_default_config_file_restates_a_dataclass_default():
+    """One home for every default: the dataclasses are the schema, and the files Hydra
+    composes by default (and env/reward=sda) say only what differs, so a TrainConfig() built
+    in Python is the run sda-train starts (the presets that mirror Habitat pin their values
+    on purpose and are not checked)."""
+    import yaml
+
+    from sda.config import EvalConfig, LoggerConfig, PPOConfig, TrainConfig
+    from sda.models.config import ModelConfig
+    from sda.sim.config import RewardConfig, SimConfig
+    files = {"config.yaml": TrainConfig(), "evaluate.yaml": EvalConfig(), "algo/ppo.yaml": PPOConfig(),
+             "model/sda.yaml": ModelConfig(), "env/train.yaml": SimConfig(), "logger/offline.yaml": LoggerConfig(),
+             "env/reward/sda.yaml": RewardConfig()}
+    for name, default in files.items():
+        node = yaml.safe_load((ROOT / "conf" / name).read_text()) or {}
+        assert restated_defaults(node, default) == [], name
+
+
+def test_a_config_built_in_python_is_the_one_the_command_line_trains():
+    from hydra import compose, initialize_config_dir
+
+    from sda.config import TrainConfig, register_configs, train_config
+    register_configs()
+    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base=None):
+        assert train_config(compose("config", [])).to_dict() == TrainConfig().to_dict()

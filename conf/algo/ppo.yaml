@@ -1,8 +1,2 @@
 # Recurrent PPO (see sda/config.py: PPOConfig). 64 sub-envs x 32 steps per batch: twice the
 # sub-envs per forward of 32 x 64, the same 2,048 frames (docs/benchmarks.md).
-num_envs: 64
-workers: 1
-rollout_steps: 32
-epochs: 2
-minibatches: 2
-lr: 2.5e-4

@@ -2,6 +2,3 @@
 defaults:
   - reward: sda
   - _self_
-split: train
-n_humans: 1
-speed_mode: constant

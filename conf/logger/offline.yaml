@@ -1,2 +1,1 @@
-backends: [csv, wandb]
-wandb_mode: offline
+# CSV and wandb in offline mode (LoggerConfig's defaults, sda/config.py): no account or network needed.
