@@ -276,3 +276,17 @@ def test_a_cleanrl_style_ppo_loop_trains_on_the_vector_env_unchanged(mode):
                                                "--env-id", "sda/SocialNavEasy-v0"]))
     assert result["episodes"] >= 8 * 2048 // (8 * 64) - 8  # episodes ended and were reset throughout
     assert np.isfinite(result["first_quarter_return"]) and np.isfinite(result["last_quarter_return"])
+
+
+def test_make_torchrl_env_takes_the_task_preset_by_name():
+    """The TorchRL entry point builds any preset (the Hydra env=NAME), overrides on top;
+    a misspelt name lists the known ones."""
+    from sda.envs import make_torchrl_env
+    from sda.resources import env_preset
+    env = make_torchrl_env(2, preset="search", split="test")
+    assert (env.cfg.scene_width, env.cfg.min_start_distance, env.cfg.split) == ([18.0, 26.0], 10.0, "test")
+    habitat = make_torchrl_env(1, preset="habitat", reward={"slack": 0.2})
+    assert habitat.cfg.reward.slack == 0.2 and habitat.cfg.reward.success == env_preset("habitat")["reward"]["success"]
+    assert make_torchrl_env(1).cfg.scene_width == [8.0, 12.0]  # the default task
+    with pytest.raises(ValueError, match="known presets: .*'search'"):
+        make_torchrl_env(1, preset="serch")

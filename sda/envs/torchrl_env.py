@@ -20,6 +20,7 @@ from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
 from sda.envs.gym_env import WORLD_LIMIT
+from sda.resources import env_preset
 from sda.sim.config import SimConfig, make_config
 from sda.sim.metrics import BEHAVIOURS, METRIC_NAMES
 from sda.sim.simulator import IDLE_EPISODE, SocialNavSim
@@ -117,10 +118,15 @@ class SocialNavTorchEnv(EnvBase):
         self.sim.seed(0 if seed is None else int(seed))
 
 
-def make_torchrl_env(num_envs: int = 1, seed: int = 0, device="cpu", **overrides) -> SocialNavTorchEnv:
-    """The batched TorchRL env from ``SimConfig`` keyword overrides (a shorthand for tests
-    and notebooks; code that holds a ``SimConfig`` passes it to ``SocialNavTorchEnv``)."""
-    return SocialNavTorchEnv(make_config(**overrides), num_envs=num_envs, seed=seed, device=device)
+def make_torchrl_env(num_envs: int = 1, seed: int = 0, device="cpu", preset: str = "train",
+                     **overrides) -> SocialNavTorchEnv:
+    """The batched TorchRL env of a task preset (``conf/env/PRESET.yaml``, the Hydra
+    ``env=PRESET``: train, search, habitat, easy, orca) with ``SimConfig`` keyword
+    overrides on top; code that holds a ``SimConfig`` passes it to ``SocialNavTorchEnv``."""
+    settings = env_preset(preset)
+    reward = settings.pop("reward", {}) | overrides.pop("reward", {})
+    return SocialNavTorchEnv(make_config(**(settings | overrides), reward=reward), num_envs=num_envs, seed=seed,
+                             device=device)
 
 
 def base_env(env) -> SocialNavTorchEnv:
