@@ -383,6 +383,7 @@ class SegmentedTrainer:
                 done = self.frames // (self.frames_per_batch * self.ranks.world)
                 todo = min(self.segment_batches - self.batch_in_segment, self.total_batches - done)
                 for i in range(todo):
+                    self.phases.start()
                     started = time.perf_counter()
                     data = next(batches)
                     self.train_batch(data.to(self.device), bar, time.perf_counter() - started)

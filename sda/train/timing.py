@@ -20,7 +20,9 @@ from sda.envs.torchrl_env import base_env
 
 class PhaseClock:
     """Counts the policy's forward time (forward hooks) and reads the env's simulator
-    seconds; ``batch`` returns one batch's phases and starts the next count."""
+    seconds between ``start`` (just before the collector is asked for a batch) and
+    ``batch`` (which returns that batch's phases), so resets between batches (a segment's
+    start) count in none."""
 
     def __init__(self, policy: nn.Module, collector):
         env = getattr(collector, "env", None)  # only the in-process collector has one here
@@ -29,6 +31,12 @@ class PhaseClock:
         self._started = 0.0
         self._sim_at = self.env.sim_seconds if self.env is not None else 0.0
         self.hooks = [policy.register_forward_pre_hook(self._start), policy.register_forward_hook(self._stop)]
+
+    def start(self):
+        """A batch's collection begins now."""
+        self.infer = 0.0
+        if self.env is not None:
+            self._sim_at = self.env.sim_seconds
 
     def _start(self, *args):
         self._started = time.perf_counter()
@@ -41,9 +49,7 @@ class PhaseClock:
         if self.env is not None:
             simulate = self.env.sim_seconds - self._sim_at
             out |= {"time/simulate_ms": 1000 * simulate, "time/infer_ms": 1000 * self.infer,
-                    "time/plumbing_ms": 1000 * max(collect_seconds - simulate - self.infer, 0.0)}
-            self._sim_at = self.env.sim_seconds
-        self.infer = 0.0
+                    "time/plumbing_ms": 1000 * (collect_seconds - simulate - self.infer)}
         return out
 
     def close(self):
