@@ -175,7 +175,7 @@ def test_cluster_and_local_launcher_configs_compose(launcher, target):
 
 def sweep(*overrides, sweep_dir, wait=True):
     cmd = [sys.executable, str(ROOT / "train.py"), "-m", "+exp=traj5", *TINY, "env.max_steps=32", "seed=0,1",
-           "total_frames=512", "checkpoint_every=128", "resume=auto", "threads=1", *overrides,
+           "total_frames=1024", "checkpoint_every=256", "resume=auto", "threads=1", *overrides,
            f"hydra.sweep.dir={sweep_dir}", "hydra.sweep.subdir=seed${seed}"]
     if not wait:  # its stderr goes to a file beside the sweep: a pipe nobody reads could fill and block it
         Path(sweep_dir).parent.mkdir(parents=True, exist_ok=True)
