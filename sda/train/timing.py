@@ -26,7 +26,8 @@ class PhaseClock:
 
     def __init__(self, policy: nn.Module, collector):
         env = getattr(collector, "env", None)  # only the in-process collector has one here
-        self.env = base_env(env) if env is not None and hasattr(base_env(env), "sim_seconds") else None
+        env = base_env(env) if env is not None else None
+        self.env = env if hasattr(env, "sim_seconds") else None
         self.infer = 0.0
         self._started = 0.0
         self._sim_at = self.env.sim_seconds if self.env is not None else 0.0
