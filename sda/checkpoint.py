@@ -44,19 +44,24 @@ LOCK_FILE = ".sda.lock"
 
 
 class Checkpoints:
-    def __init__(self, folder: Path, keep: int = 2):
+    """The ``keep`` newest ``ckpt_<frames>.pt`` of a folder, each with its sidecars; a
+    sidecar suffix in ``newest_only`` (a large one, such as stage 2's replay buffer) is
+    kept beside the newest checkpoint only."""
+
+    def __init__(self, folder: Path, keep: int = 2, newest_only: tuple[str, ...] = ()):
         self.folder = Path(folder)
         self.keep = keep
+        self.newest_only = newest_only
 
     def sweep_partial(self):
         """Delete temporary files a killed or failed write left behind, and sidecars whose
         checkpoint is gone."""
         if not self.folder.is_dir():
             return
-        for tmp in self.folder.glob(f"{PREFIX}*.tmp"):
+        for tmp in filter(written_here, self.folder.glob(f"{PREFIX}*.tmp")):
             log.warning("removing %s, a partial checkpoint or sidecar from an earlier write", tmp)
             remove_path(tmp)
-        for sidecar in self.folder.glob(f"{PREFIX}*.*"):
+        for sidecar in filter(written_here, self.folder.glob(f"{PREFIX}*.*")):
             if sidecar.suffix != ".pt" and not sidecar.with_suffix(".pt").exists():
                 log.warning("removing %s, a sidecar without its checkpoint", sidecar)
                 remove_path(sidecar)
@@ -79,10 +84,16 @@ class Checkpoints:
                           f"the last good checkpoint is {self.latest() or 'none'}") from err
         for old in self.all()[:-self.keep]:
             remove_with_sidecars(old)
+        for older in self.all()[:-1]:
+            for suffix in self.newest_only:
+                remove_path(sidecar_path(older, suffix))
         return path
 
     def all(self) -> list[Path]:
-        return sorted(self.folder.glob(f"{PREFIX}*.pt")) if self.folder.is_dir() else []
+        """The checkpoints, oldest first: files named ``ckpt_<frames>.pt`` only, so a
+        user's ``ckpt_backup.pt`` beside them is neither read nor deleted."""
+        found = self.folder.glob(f"{PREFIX}*.pt") if self.folder.is_dir() else []
+        return sorted(p for p in found if written_here(p) and p.suffixes == [".pt"])
 
     def latest(self) -> Path | None:
         found = self.all()
@@ -101,6 +112,12 @@ class Checkpoints:
                 else:
                     raise
         return None
+
+
+def written_here(path: Path) -> bool:
+    """Whether a file of a checkpoints folder is one this module writes (``ckpt_<frames>``
+    then suffixes): only those are read, replaced or removed."""
+    return path.name[len(PREFIX):].split(".", 1)[0].isdigit()
 
 
 def sidecar_path(checkpoint: Path, suffix: str) -> Path:
@@ -163,6 +180,25 @@ def read_sidecar(checkpoint: Path, state: dict, suffix: str) -> Path | None:
 
 def free_mib(folder: Path) -> float:
     return shutil.disk_usage(folder).free / 2**20
+
+
+MIN_FREE_MIB = 10.0  # Hydra's config files and log, and one evaluation's CSV and summary
+
+
+def refuse_full_disk(argv: list[str], what: str) -> None:
+    """Exit with a message naming the disk when the directory a command's outputs go to
+    (``hydra.run.dir`` / ``hydra.sweep.dir`` on the command line, else the current
+    directory, where the default ``outputs/`` lies) has less than ``MIN_FREE_MIB`` free:
+    Hydra writes its ``.hydra/`` files before any of SDA's checks, and on a full disk it
+    fails there with a bare ``OSError`` and leaves a half-written directory."""
+    given = [a.split("=", 1)[1] for a in argv if a.lstrip("+").startswith(("hydra.run.dir=", "hydra.sweep.dir="))]
+    folder = Path(given[-1] if given else ".").absolute()
+    while not folder.exists():
+        folder = folder.parent
+    free = free_mib(folder)
+    if free < MIN_FREE_MIB:
+        sys.exit(f"error: only {free:.1f} MiB free on the disk of {folder}, too little for the {what}'s outputs "
+                 f"(at least {MIN_FREE_MIB:.0f} MiB): free some space, or write elsewhere with hydra.run.dir=...")
 
 
 def write_files_atomically(files: dict[Path, str]) -> None:
@@ -245,10 +281,11 @@ def set_aside_stale_logs(folder: Path) -> Path | None:
 # How to go on from a directory that already holds outputs, per kind of run.
 CONTINUE_HINT = {"training run": "continue it with resume=true, or start in a fresh directory (hydra.run.dir=...)",
                  "evaluation": "evaluate into a fresh directory (hydra.run.dir=...), or delete it to redo it"}
+VERB = {"training run": "train", "evaluation": "evaluate"}
 
 
 @contextlib.contextmanager
-def claim_run_dir(folder, resume: bool, what: str = "run"):
+def claim_run_dir(folder, resume: bool, what: str = "training run"):
     """Hold ``folder`` for one process while it runs; refuse a fresh start over a run's
     outputs (a directory without them, e.g. after a crash before the first checkpoint,
     is always restartable)."""
@@ -263,9 +300,12 @@ def claim_run_dir(folder, resume: bool, what: str = "run"):
         if not resume:
             existing = outputs_of_a_run(folder)
             if existing:
-                hint = CONTINUE_HINT.get(what, CONTINUE_HINT["training run"])
-                raise FileExistsError(f"{folder} already holds the outputs of a {what} "
-                                      f"({', '.join(str(p.relative_to(folder)) for p in existing[:3])}); {hint}")
+                found = "training run" if any(p.suffix == ".pt" for p in existing) else "evaluation"
+                hint = CONTINUE_HINT[found] if found == what else \
+                    f"{VERB[what]} into another directory (hydra.run.dir=...); the {found} there is kept"
+                raise FileExistsError(f"{folder} already holds the outputs of {'an' if found[0] in 'aeiou' else 'a'} "
+                                      f"{found} ({', '.join(str(p.relative_to(folder)) for p in existing[:3])}); "
+                                      f"{hint}")
             set_aside_stale_logs(folder)
         try:
             yield folder
@@ -312,10 +352,40 @@ def load_checkpoint(path) -> dict:
     if not isinstance(state, dict) or not all(k in state for k in REQUIRED_KEYS):
         raise ValueError(f"{path} is not an SDA checkpoint (it holds no model state, config and frame count); "
                          "give a ckpt_*.pt file written by train.py, or its run directory")
+    check_structure(state, path)
     for section, defaults in LEGACY_DEFAULTS.items():
         if section in state["config"]:
             state["config"][section] = copy.deepcopy(defaults) | state["config"][section]
     return state
+
+
+def a_type(value) -> str:
+    """'a str', 'an int': the type of ``value`` for a message."""
+    name = type(value).__name__
+    return f"{'an' if name[0] in 'aeiou' else 'a'} {name}"
+
+
+def check_structure(state: dict, path) -> None:
+    """Refuse a checkpoint whose entries have the wrong type or whose weights are not
+    finite, naming the file and the entry: such a file was edited or damaged, and would
+    otherwise fail far from its cause (a NaN weight as NaN actions many steps later)."""
+    config, frames = state["config"], state["frames"]
+    if not isinstance(config, dict):
+        raise ValueError(f"checkpoint {path} has a malformed config: it is {a_type(config)}, "
+                         "not a mapping of config sections (was it written by train.py?)")
+    for section, values in config.items():
+        if section in {*LEGACY_DEFAULTS, *STRUCTURAL} and not isinstance(values, dict):
+            raise ValueError(f"checkpoint {path} has a malformed config: its {section!r} section is "
+                             f"{a_type(values)}, not a mapping of settings (was it written by train.py?)")
+    if not isinstance(frames, int) or isinstance(frames, bool) or frames < 0:
+        raise ValueError(f"checkpoint {path} has a malformed frame count {frames!r}: not a whole number >= 0")
+    for entry in ("model", "adapter"):
+        weights = state.get(entry)
+        bad = [k for k, w in weights.items() if isinstance(w, torch.Tensor) and w.is_floating_point()
+               and not bool(torch.isfinite(w).all())] if isinstance(weights, dict) else []
+        if bad:
+            raise ValueError(f"checkpoint {path} holds weights that are not finite (NaN or inf) in its {entry!r} "
+                             f"entry: {len(bad)} tensor(s), e.g. {bad[:2]}; the run diverged or the file is damaged")
 
 
 # Settings that change the network's shape or meaning; None: the whole section. Noise,

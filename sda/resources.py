@@ -31,10 +31,17 @@ def available_mib() -> float | None:
 def check_memory(key: str, sub_envs: int) -> None:
     """Refuse, naming ``key``, a number of sub-envs whose simulators alone would not fit in
     this machine's available memory (they would swap or be killed, after minutes of building)."""
-    need, free = sub_envs * SUB_ENV_MIB, available_mib()
-    if free is not None and need > free:
-        raise ValueError(f"{key} asks for {sub_envs:,} sub-envs in this process, about {need / 1024:,.1f} GiB of "
-                         f"simulator memory ({SUB_ENV_MIB} MiB each), and {free / 1024:,.1f} GiB are available")
+    check_fits(key, sub_envs * SUB_ENV_MIB,
+               f"{sub_envs:,} sub-envs in this process ({SUB_ENV_MIB} MiB of simulator memory each)")
+
+
+def check_fits(key: str, need_mib: float, what: str) -> None:
+    """Refuse, naming ``key``, what needs ``need_mib`` when this machine has less available
+    (the allocator's own error, or the OOM killer, would not say which setting asked)."""
+    free = available_mib()
+    if free is not None and need_mib > free:
+        raise ValueError(f"{key} asks for {what}, about {need_mib / 1024:,.1f} GiB, and "
+                         f"{free / 1024:,.1f} GiB are available")
 
 
 def config_dirs() -> tuple[Path, Path]:

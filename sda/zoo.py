@@ -257,6 +257,16 @@ def evaluate(name: str, seed: int = 0, episodes: int = 10, threads: int = 1, ove
                           *overrides])
 
 
+def at_least(lowest: int):
+    """An argparse type: a whole number >= ``lowest`` (argparse names the option when refused)."""
+    def whole(text: str) -> int:
+        value = int(text) if text.lstrip("-").isdigit() else None
+        if value is None or value < lowest:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a whole number >= {lowest}")
+        return value
+    return whole
+
+
 def weights_here() -> bool:
     """Whether this installation has the zoo's weights: a checkout's ``results/``."""
     return (ROOT / "results" / "study").is_dir()
@@ -323,9 +333,9 @@ def main(argv=None):
                          help="also write the table to results/zoo.md and its summary to the README's zoo block")
     run = commands.add_parser("eval", help="evaluate one policy's seed on test episodes of env=search")
     run.add_argument("name")
-    run.add_argument("--seed", type=int, default=0)
-    run.add_argument("--episodes", type=int, default=10)
-    run.add_argument("--threads", type=int, default=1)
+    run.add_argument("--seed", type=at_least(0), default=0)
+    run.add_argument("--episodes", type=at_least(1), default=10)
+    run.add_argument("--threads", type=at_least(0), default=1, help="torch/numba threads; 0: automatic")
     args = parser.parse_args(argv)
     if args.command == "list":
         print(table() if weights_here() else locations(), end="")

@@ -465,3 +465,172 @@ def test_stage2_refuses_collection_settings_it_would_ignore(setting):
     with pytest.raises(ValueError, match=f"algo.collector={setting['collector']!r} does not apply to stage=2"):
         TrainConfig(stage=2, stage1_checkpoint="RUN", algo=PPOConfig(**setting))
     assert TrainConfig(stage=2, stage1_checkpoint="RUN").stage == 2
+
+
+# ------------------------------------------------------------------ edited or damaged checkpoints
+def _set(path, value):
+    def change(state):
+        where = state["config"]
+        for key in path[:-1]:
+            where = where[key]
+        where[path[-1]] = value
+    return change
+
+
+def _nan_weight(state):
+    name = next(iter(state["model"]))
+    state["model"][name] = torch.full_like(state["model"][name], float("nan"))
+
+
+@pytest.mark.parametrize("change, message", [
+    (lambda s: s.update(config=5), "malformed config: it is an int, not a mapping of config sections"),
+    (_set(["model"], [1, 2]), "malformed config: its 'model' section is a list"),
+    (_set(["transforms"], "abc"), "malformed config: its 'transforms' section is a str"),
+    (lambda s: s.update(frames="abc"), "malformed frame count 'abc'"),
+    (_set(["model", "latent_dim"], "abc"), "invalid config setting: model.latent_dim='abc' has the wrong type"),
+    (_set(["model", "latent_dim"], -4), "invalid config setting: model.latent_dim=-4 is invalid"),
+    (_set(["env", "hfov_deg"], float("nan")), "invalid config setting: env.hfov_deg=nan is invalid"),
+    (_nan_weight, r"weights that are not finite \(NaN or inf\) in its 'model' entry: 1 tensor")])
+def test_an_edited_checkpoint_is_refused_naming_the_file_and_the_entry(tmp_path, stage1_run, change, message):
+    """A config of the wrong type crashed in the legacy-defaults merge (TypeError); a bad
+    value inside it was reported as if typed on the command line; NaN weights loaded and
+    failed later as NaN actions. Every reader goes through ``load_checkpoint``."""
+    from sda.models.loading import load_agent
+    path = _checkpoint_with(tmp_path, stage1_run, change)
+    with pytest.raises(ValueError, match=message) as refused:
+        load_agent(path, "stage1")
+    assert str(path) in str(refused.value)
+
+
+def test_resume_skips_a_newest_checkpoint_with_nan_weights_for_the_one_before(tmp_path, stage1_run, caplog):
+    folder = stage1_run / "checkpoints"
+    newest = Checkpoints(folder).latest()
+    state = load_checkpoint(newest)
+    _nan_weight(state)
+    torch.save(state | {"frames": state["frames"] + 64}, folder / f"ckpt_{state['frames'] + 64:012d}.pt")
+    path, _ = Checkpoints(folder).load_latest()
+    assert path == newest and "not finite" in caplog.text
+
+
+def test_a_stage2_checkpoint_with_wrong_or_empty_adapter_weights_names_the_file(tmp_path, stage1_run):
+    from sda.models.loading import load_agent
+    from tests.stage_runs import stage2
+    stage2(tmp_path, stage1_run, frames=64).train()
+    source = Checkpoints(tmp_path / "stage2" / "checkpoints").latest()
+    for adapter, message in (({}, "holds no adapter weights"), ({"x": torch.zeros(3)}, "adapter weights of another "
+                                                                                         "network.* 1 unexpected")):
+        state = load_checkpoint(source) | {"adapter": adapter}
+        path = tmp_path / "edited_stage2.pt"
+        torch.save(state, path)
+        with pytest.raises(ValueError, match=message) as refused:
+            load_agent(path, "stage2")
+        assert str(path) in str(refused.value)
+
+
+def test_a_junk_line_in_a_csv_log_is_dropped_on_resume_with_a_warning_naming_it(tmp_path, caplog):
+    from sda.train.logs import RunLogger
+    logger = RunLogger(tmp_path, "x", ["csv"], progress=False)
+    logger.log({"train/loss": 1.0}, step=64)
+    logger.log({"train/loss": 2.0}, step=128)
+    path = logger.scalars_dir / "train" / "loss.csv"
+    path.write_text(path.read_text() + "garbage here\n")
+    logger.truncate(64)
+    assert path.read_text().splitlines() == ["64,1.0"]
+    assert f"{path} line 3 is not 'step,value'" in caplog.text
+
+
+def test_files_beside_the_checkpoints_that_sda_did_not_write_are_left_alone(tmp_path, stage1_run, capsys):
+    folder = stage1_run / "checkpoints"
+    backup = folder / "ckpt_backup.pt"
+    backup.write_bytes((folder / Checkpoints(folder).latest().name).read_bytes())
+    (folder / "ckpt_notes.txt").write_text("mine")
+    Checkpoints(folder).sweep_partial()
+    ckpt.main(["frames", str(stage1_run)])
+    assert capsys.readouterr().out.strip() == "64"
+    assert backup.exists() and (folder / "ckpt_notes.txt").exists()
+    assert backup not in Checkpoints(folder).all()
+
+
+def test_a_sidecar_named_newest_only_is_kept_beside_the_newest_checkpoint_alone(tmp_path):
+    checkpoints = Checkpoints(tmp_path, newest_only=(".replay",))
+    for frames in (64, 128, 192):
+        checkpoints.save({"model": {}, "config": {}, "frames": frames}, frames,
+                         {".replay": lambda p: p.write_text("buffer"), ".run": lambda p: p.write_text("state")})
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "ckpt_000000000128.pt", "ckpt_000000000128.run", "ckpt_000000000192.pt", "ckpt_000000000192.replay",
+        "ckpt_000000000192.run"]
+
+
+def test_stage2_says_the_disk_its_replay_buffer_needs_before_it_starts(tmp_path, stage1_run, caplog):
+    from sda.models.stage2 import replay_sample_bytes
+    from tests.stage_runs import MODEL, S2, stage2
+    caplog.set_level("INFO", logger="sda.train.stage2")
+    trainer = stage2(tmp_path, stage1_run, frames=64)
+    sample = replay_sample_bytes(MODEL, S2, trainer.stage1.obs)
+    assert sample == 4 * (S2.history * (MODEL.perception_dim + 2) + MODEL.latent_dim)
+    assert (f"replay buffer takes up to {2 * S2.buffer_size * sample / 2**20:.0f} MiB on disk when full "
+            f"(stage2.buffer_size={S2.buffer_size} samples of {sample} bytes)") in caplog.text
+
+
+# ------------------------------------------------------------------ settings that cannot work
+def test_a_network_larger_than_the_memory_is_refused_naming_the_setting():
+    from sda.models.config import ModelConfig, ObsShape
+    from sda.models.policy import build_agent
+    with pytest.raises(ValueError, match=r"model.hidden_size asks for a recurrent core of [\d,]+ parameters"):
+        build_agent(ModelConfig(hidden_size=100_000_000), ObsShape(cameras=1, height=24, width=32, traj_length=20))
+
+
+def test_the_zoo_command_refuses_negative_threads_by_name(capsys):
+    from sda.zoo import main
+    with pytest.raises(SystemExit) as exit_:
+        main(["eval", "baseline", "--threads", "-1"])
+    assert exit_.value.code == 2
+    assert "argument --threads: '-1' is not a whole number >= 0" in capsys.readouterr().err
+
+
+def test_a_command_onto_a_full_disk_stops_before_hydra_writes_and_names_the_disk(tmp_path, monkeypatch):
+    """Hydra wrote ``.hydra/`` and an empty log, then failed with a bare OSError."""
+    import sys
+
+    from sda.eval import cli
+    monkeypatch.setattr(ckpt, "free_mib", lambda folder: 0.5)
+    out = tmp_path / "new" / "eval"
+    monkeypatch.setattr(sys, "argv", ["evaluate.py", "agent=random", f"hydra.run.dir={out}"])
+    with pytest.raises(SystemExit, match=rf"only 0.5 MiB free on the disk of {tmp_path}, too little for the "
+                                         "evaluation's outputs"):
+        cli.main()
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_an_evaluation_refused_in_a_training_directory_says_it_holds_a_training_run(tmp_path):
+    (tmp_path / "checkpoints").mkdir()
+    (tmp_path / "checkpoints" / "ckpt_000000000064.pt").write_bytes(b"x")
+    with pytest.raises(FileExistsError, match=r"holds the outputs of a training run \(checkpoints/ckpt_0+64.pt\); "
+                                              r"evaluate into another directory .*; the training run there is kept"):
+        with claim_run_dir(tmp_path, resume=False, what="evaluation"):
+            pass
+
+
+def test_a_start_distance_no_scene_can_hold_is_warned_and_counted(caplog):
+    from sda.eval.runner import METRIC_NAMES, summary_of
+    sim = SocialNavSim(make_config(min_start_distance=1000.0), num_envs=2)
+    sim.reset(episode_ids=[0, 1])
+    assert not sim.start_rules_met.any()
+    assert caplog.text.count("no start meets env.min_start_distance=1000") == 1  # once, not every episode
+    rows = [{"run": "0", "start_rules_met": 0.0} | dict.fromkeys(METRIC_NAMES, 0.0) for _ in range(2)]
+    assert summary_of(rows, "random", "test", 2, {})["start_rules_missed"] == 2
+
+
+def test_wandb_keeps_its_debug_logs_in_the_run_directory(tmp_path):
+    """wandb-core left a debug log per run under ~/.cache/wandb/logs."""
+    import os
+    import subprocess
+    import sys
+    home, run = tmp_path / "home", tmp_path / "run"
+    code = ("from sda.train.logs import RunLogger; "
+            f"l = RunLogger({str(run)!r}, 'x', ['csv', 'wandb'], wandb_mode='offline', progress=False); "
+            "l.log({'a': 1.0}, step=1); l.close()")
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("WANDB_", "XDG_"))} | {"HOME": str(home)}
+    subprocess.run([sys.executable, "-c", code], env=env, check=True, timeout=300)
+    assert list((run / "wandb" / "logs").glob("core-debug-*.log"))
+    assert not (home / ".cache" / "wandb").exists()

@@ -16,13 +16,14 @@ directory.
 from __future__ import annotations
 
 import logging
+import sys
 from pathlib import Path
 
 import hydra
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
-from sda.checkpoint import claim_run_dir, log_files_checked
+from sda.checkpoint import claim_run_dir, log_files_checked, refuse_full_disk
 from sda.config import apply_threads, eval_config, launcher_jobs, register_configs
 from sda.eval.runner import EVALUATION_FILES, evaluate, record_videos, write_evaluation
 from sda.eval.tables import metrics_table
@@ -32,8 +33,14 @@ log = logging.getLogger(__name__)
 register_configs()
 
 
+def main() -> None:
+    """The command: refuse a full disk before Hydra writes there, then run."""
+    refuse_full_disk(sys.argv[1:], "evaluation")
+    run()
+
+
 @hydra.main(version_base=None, config_path=str(config_dirs()[0]), config_name="evaluate")
-def main(node: DictConfig) -> None:
+def run(node: DictConfig) -> None:
     cfg = eval_config(node)
     apply_threads(cfg.threads, launcher_jobs())
     out = Path(HydraConfig.get().runtime.output_dir)

@@ -110,8 +110,12 @@ def summary_of(rows: list[dict], agent: str, split: str, episodes: int, transfor
     the mean and standard deviation of those over runs (training seeds)."""
     runs = list(dict.fromkeys(r["run"] for r in rows))
     per_run = {run: summarize([r for r in rows if r["run"] == run]) for run in runs}
+    missed = sum(not r["start_rules_met"] for r in rows)
+    if missed:
+        log.warning("%d of %d episodes started outside env.min_start_distance/max_start_distance/start_hidden "
+                    "(no start in their scene meets them; start_rules_met=0 in episodes.csv)", missed, len(rows))
     return {"agent": agent, "split": split, "episodes": episodes, "transform_overrides": transform_overrides,
-            "per_run": per_run,
+            "start_rules_missed": missed, "per_run": per_run,
             "mean": {k: float(np.mean([p[k] for p in per_run.values()])) for k in METRIC_NAMES},
             "std": {k: float(np.std([p[k] for p in per_run.values()], ddof=1)) if len(runs) > 1 else 0.0
                     for k in METRIC_NAMES}}

@@ -25,7 +25,7 @@ from sda.models.config import ModelConfig, ObsShape, Stage2Config
 from sda.models.policy import Agent, build_agent
 from sda.models.stage2 import Adapter, build_adapter, build_stage2_agent
 from sda.sim.config import SimConfig, make_config
-from sda.transforms.detector import BOX_SIZE
+from sda.sim.detector import BOX_SIZE
 from sda.transforms.stack import TransformsConfig, make_env
 
 SENSOR_SETTINGS = {"env": ("cameras", "depth_width", "depth_height", "hfov_deg", "max_depth")}
@@ -55,11 +55,11 @@ class LoadedAgent:
         return make_env(num_envs, sim, self.transforms, seed, device, primers=self.primers)
 
 
-def _stage1(agent: Agent, model: ModelConfig, state: dict, hold_every):
+def _stage1(agent: Agent, model: ModelConfig, state: dict, hold_every, file):
     return agent.actor, [agent.make_primer()], None
 
 
-def _stage1_zero_z(agent: Agent, model: ModelConfig, state: dict, hold_every):
+def _stage1_zero_z(agent: Agent, model: ModelConfig, state: dict, hold_every, file):
     if agent.latent is None:
         raise ValueError(f"agent=stage1_zero_z needs a model with a trajectory latent; this one has "
                          f"model.privileged={model.privileged!r}")
@@ -70,10 +70,10 @@ def _stage1_zero_z(agent: Agent, model: ModelConfig, state: dict, hold_every):
     return policy, [agent.make_primer()], None
 
 
-def _stage2(agent: Agent, model: ModelConfig, state: dict, hold_every):
+def _stage2(agent: Agent, model: ModelConfig, state: dict, hold_every, file):
     stage2 = Stage2Config(**state["config"]["stage2"])  # load_agent checked the section
     adapter = build_adapter(model, stage2, agent.obs)
-    adapter.load_state_dict(state["adapter"])
+    load_weights(adapter, state.get("adapter"), file, "adapter")
     wired = build_stage2_agent(agent, adapter, "z_hat", hold_every or stage2.hold_every)
     return wired.policy, wired.primers, adapter
 
@@ -94,21 +94,25 @@ def saved_section(build, saved: dict, section: str, file):
         raise ValueError(f"checkpoint {file} has setting(s) this version of SDA ({SDA_VERSION}) does not know: "
                          f"{', '.join(f'{section}.{k}' for k in unknown)}; it was probably written by a newer "
                          "version: upgrade sda to load it")
-    return build(**values)
+    try:
+        return build(**values)
+    except (TypeError, ValueError) as err:  # the config's own check, which names the setting
+        raise ValueError(f"checkpoint {file} holds an invalid config setting: {err}") from None
 
 
-def load_weights(module, weights, file) -> None:
-    """Load a checkpoint's state dict into ``module``, naming the file when it holds no
-    weights or weights of another network (torch's own message lists every key)."""
+def load_weights(module, weights, file, entry: str = "model") -> None:
+    """Load a checkpoint's state dict (its ``entry``: the policy's "model", stage 2's
+    "adapter") into ``module``, naming the file when it holds no weights or weights of
+    another network (torch's own message lists every key)."""
     if not isinstance(weights, dict) or not weights:
-        raise ValueError(f"checkpoint {file} holds no model weights (its 'model' entry is "
+        raise ValueError(f"checkpoint {file} holds no {entry} weights (its {entry!r} entry is "
                          f"{'empty' if isinstance(weights, dict) else type(weights).__name__})")
     expected = module.state_dict()
     missing, unexpected = sorted(set(expected) - set(weights)), sorted(set(weights) - set(expected))
     wrong = sorted(k for k in set(expected) & set(weights)
                    if getattr(weights[k], "shape", None) != expected[k].shape)
     if missing or unexpected or wrong:
-        raise ValueError(f"checkpoint {file} holds weights of another network than its config describes: "
+        raise ValueError(f"checkpoint {file} holds {entry} weights of another network than its config describes: "
                          f"{len(missing)} missing (e.g. {missing[:2]}), {len(unexpected)} unexpected "
                          f"(e.g. {unexpected[:2]}), {len(wrong)} of another shape (e.g. {wrong[:2]})")
     module.load_state_dict(weights)
@@ -149,7 +153,7 @@ def load_agent(checkpoint, kind: str, sim: SimConfig | None = None, hold_every: 
         transforms = dataclasses.replace(transforms, action_history=stage2.history)
     agent = build_agent(model, env_shapes(trained_sim, transforms))
     load_weights(agent.modules, state["model"], file)
-    policy, primers, adapter = AGENT_KINDS[kind](agent, model, state, hold_every)
+    policy, primers, adapter = AGENT_KINDS[kind](agent, model, state, hold_every, file)
     transforms = dataclasses.replace(transforms, **(transform_overrides or {}))
     return LoadedAgent(kind, policy, primers, transforms, file, saved, agent, adapter)
 

@@ -23,6 +23,7 @@ from torchrl.modules import ActorValueOperator, IndependentNormal, Probabilistic
 
 from sda.models.config import ACTION_DISTS, ModelConfig, ObsShape
 from sda.models.encoders import CORES, PERCEPTION, TRAJ_ENCODERS, MLPTrajectoryEncoder
+from sda.resources import check_fits
 
 SENSOR_KEYS = ("depth", "bbox", "prev_action")  # what every policy reads, deployed or not
 POSITION_SCALE = 0.1  # metres -> tens of metres: apartments are ~10 m across
@@ -150,10 +151,20 @@ class Agent:
         return self.core.make_tensordict_primer()
 
 
+def core_parameters(cfg: ModelConfig) -> int:
+    """The recurrent core's parameters (an LSTM's four gates; a GRU has three), the part of
+    the network that grows with ``hidden_size`` squared."""
+    h = cfg.hidden_size
+    return cfg.core_layers * 4 * h * (2 * h + 2)
+
+
 def build_agent(cfg: ModelConfig, obs: ObsShape) -> Agent:
     """The stage-1 agent for observations of shape ``obs`` (``ObsShape.from_specs(env...)``)."""
     if "human_traj" in cfg.latent_inputs and obs.traj_length < 1:
         raise ValueError(f"model.privileged={cfg.privileged!r} needs a trajectory: set transforms.traj_length >= 1")
+    core = core_parameters(cfg)
+    check_fits("model.hidden_size", core * 4 * 4 / 2**20,
+               f"a recurrent core of {core:,} parameters (float32 weights, gradients and Adam's two moments)")
     modules = nn.ModuleDict()
     latent = None
     if cfg.latent_inputs == ("human_traj",):

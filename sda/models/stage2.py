@@ -106,6 +106,13 @@ def build_adapter(model: ModelConfig, stage2: Stage2Config, obs: ObsShape) -> Ad
                    stage2.history_inputs, stage2.adapter_precision)
 
 
+def replay_sample_bytes(model: ModelConfig, stage2: Stage2Config, obs: ObsShape) -> int:
+    """Bytes of one (feature history, action history, true z) sample of stage 2's replay
+    buffer, all float32: what its ``buffer_size`` samples take on disk."""
+    features = sum(HISTORY_FEATURES[name](model, obs) for name in stage2.history_inputs)
+    return 4 * (stage2.history * (features + obs.action_dim) + model.latent_dim)
+
+
 def privileged_reads(policy) -> list:
     """The privileged observation keys a tensordict module reads."""
     return sorted(k for k in policy.in_keys if k in PRIVILEGED_KEYS)

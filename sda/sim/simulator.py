@@ -12,6 +12,7 @@ fixed test episodes and training is reproducible bit for bit.
 
 from __future__ import annotations
 
+import logging
 import math
 import zlib
 
@@ -29,6 +30,7 @@ from sda.sim.scene import load_scene, split_size
 from sda.sim.task import SocialNavTask
 from sda.sim.world import DT, HUMAN_HALF, HUMAN_RADIUS, HUMAN_ZC, ROBOT_RADIUS, SUBSTEPS, ModelCache
 
+log = logging.getLogger(__name__)
 COLLISION_DISTANCE = ROBOT_RADIUS + HUMAN_RADIUS
 # env.human_avoidance -> how humanoids change their preferred velocity (None: they do not)
 AVOIDANCE = {"none": lambda cfg: None, "orca": OrcaAvoidance}
@@ -80,6 +82,7 @@ class SocialNavSim:
         self.robot_pose = np.zeros((E, 3))
         self.robot_start = np.zeros((E, 2))
         self.start_rules_met = np.ones(E, dtype=bool)  # the start met the distance and sight rules
+        self.warned_start = False  # whether a start that misses those rules was logged
         self.forward_speed = np.zeros(E)
         self.steps = np.zeros(E, dtype=np.int64)
         self.task = SocialNavTask(cfg, E)
@@ -212,7 +215,14 @@ class SocialNavSim:
             tried.append((cells, geo))
         cells, geo = (np.concatenate(parts) for parts in zip(*tried))
         miss = np.where(np.isfinite(geo), np.maximum(cfg.min_start_distance - geo, geo - far), np.inf)
-        return nav.cell_center(cells[int(np.argmin(miss))]), False
+        best = int(np.argmin(miss))
+        if not self.warned_start:  # once per simulator: a setting no scene can meet would repeat it every episode
+            self.warned_start = True
+            log.warning("no start meets env.min_start_distance=%g, env.max_start_distance=%g and env.start_hidden=%s "
+                        "in a scene of %s: the episode starts %.1f m from the humanoid instead (episodes.csv marks "
+                        "such episodes start_rules_met=0; the summary counts them)", cfg.min_start_distance,
+                        cfg.max_start_distance, cfg.start_hidden, cfg.split, geo[best])
+        return nav.cell_center(cells[best]), False
 
     def _refresh_boxes(self):
         counts = [len(w.scene.boxes) for w in self.worlds]

@@ -24,7 +24,7 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from omegaconf import DictConfig
 
-from sda.checkpoint import claim_run_dir, resume_wanted
+from sda.checkpoint import claim_run_dir, refuse_full_disk, resume_wanted
 from sda.config import apply_threads, launcher_jobs, register_configs, train_config
 from sda.resources import config_dirs
 from sda.train.distributed import close, init_ranks, same_on_all_ranks
@@ -45,8 +45,14 @@ def run_group(exp_name: str) -> str:
     return Path(hydra_cfg.sweep.dir).name if hydra_cfg.mode == RunMode.MULTIRUN else exp_name
 
 
+def main() -> None:
+    """The command: refuse a full disk before Hydra writes there, then run."""
+    refuse_full_disk(sys.argv[1:], "training run")
+    run()
+
+
 @hydra.main(version_base=None, config_path=str(config_dirs()[0]), config_name="config")
-def main(node: DictConfig) -> None:
+def run(node: DictConfig) -> None:
     cfg = train_config(node)
     threads = apply_threads(cfg.threads, launcher_jobs())
     ranks = init_ranks(cfg.device)  # torchrun: DD-PPO over ranks

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import logging
+import math
 import os
 import platform
 import uuid
@@ -24,6 +25,9 @@ from torchrl.record.loggers import CSVLogger
 
 log = logging.getLogger(__name__)
 WANDB_ID_FILE = "wandb_run_id.txt"
+# wandb-core writes its debug logs under $WANDB_CACHE_DIR/wandb/logs (else ~/.cache/wandb/logs,
+# where they pile up run after run): unless the user chose a place, a run's go to RUN/wandb/logs.
+USER_WANDB_CACHE_DIR = os.environ.get("WANDB_CACHE_DIR")
 
 
 def tensorboard_gif(writer, name: str, images: list, step: int, fps: int):
@@ -62,6 +66,8 @@ class RunLogger:
         run_id = id_file.read_text().strip() if id_file.is_file() else uuid.uuid4().hex[:8]
         id_file.write_text(run_id + "\n")
         os.environ.setdefault("WANDB_SILENT", "true")
+        if USER_WANDB_CACHE_DIR is None:  # read when wandb's service starts: once per process
+            os.environ["WANDB_CACHE_DIR"] = str(self.out_dir)
         return WandbLogger(exp_name=exp_name, save_dir=str(self.out_dir), project=project, id=run_id,
                            offline=False, mode=mode, config=config, group=group or exp_name, tags=tags)
 
@@ -91,14 +97,33 @@ class RunLogger:
                 log.warning("%s cannot log videos here (%s); the GIF is in %s", type(logger).__name__, err, videos)
 
     def truncate(self, max_step: int):
+        """Drop the rows logged after ``max_step`` (the frames of the checkpoint a resume
+        starts from), so the curves continue without a repeat. A line that is not
+        ``step,value`` (an edit, a torn write) is dropped too, with a warning naming it."""
         for path in self.scalars_dir.rglob("*.csv") if self.scalars_dir.is_dir() else []:
-            rows = [r for r in path.read_text().splitlines() if r and int(float(r.split(",")[0])) <= max_step]
-            path.write_text("".join(r + "\n" for r in rows))
+            kept = []
+            for number, row in enumerate(path.read_text().splitlines(), 1):
+                step = _step_of(row)
+                if step is None:
+                    if row.strip():
+                        log.warning("%s line %d is not 'step,value' (%r): dropped on resume", path, number, row[:80])
+                elif step <= max_step:
+                    kept.append(row)
+            path.write_text("".join(r + "\n" for r in kept))
 
     def close(self):
         for logger in self.loggers[1:]:
             experiment = logger.experiment
             (experiment.finish if hasattr(experiment, "finish") else experiment.close)()
+
+
+def _step_of(row: str) -> int | None:
+    """The step of a ``step,value`` CSV line; None for any other line."""
+    try:
+        step = float(row.split(",", 1)[0])
+    except ValueError:
+        return None
+    return int(step) if row.count(",") == 1 and math.isfinite(step) else None
 
 
 def machine_description(device: str = "cpu") -> str:

@@ -223,6 +223,8 @@ def segment_seed(seed: int, segment: int) -> int:
 
 
 class SegmentedTrainer:
+    newest_only_sidecars: tuple[str, ...] = ()  # sidecars too large to keep beside every checkpoint
+
     def __init__(self, cfg: TrainConfig, out_dir: Path, logger: RunLogger, collection: PPOConfig = PPOConfig(),
                  ranks: Ranks = Ranks()):
         if collection.collector == "distributed" and ranks.world > 1:
@@ -235,7 +237,7 @@ class SegmentedTrainer:
         self.logger = logger
         self.device = torch.device(cfg.device)
         self.frames_per_batch = cfg.frames_per_batch
-        self.checkpoints = Checkpoints(self.out_dir / "checkpoints")
+        self.checkpoints = Checkpoints(self.out_dir / "checkpoints", newest_only=self.newest_only_sidecars)
         self.snapshots = Checkpoints(self.out_dir / "checkpoints" / "snapshots", keep=10**9)  # never rotated
         self.checkpoints.sweep_partial()
         self.frames = 0

@@ -27,11 +27,11 @@ from tensordict import TensorDict
 from torch import nn
 from torchrl.data import LazyMemmapStorage, TensorDictReplayBuffer
 
-from sda.checkpoint import STAGE2_STRUCTURAL, STRUCTURAL, check_compatible, read_sidecar
+from sda.checkpoint import STAGE2_STRUCTURAL, STRUCTURAL, check_compatible, free_mib, read_sidecar
 from sda.config import TrainConfig
 from sda.models.config import LATENT_LOSSES
 from sda.models.loading import load_agent
-from sda.models.stage2 import AdapterInput, build_adapter, build_stage2_agent
+from sda.models.stage2 import AdapterInput, build_adapter, build_stage2_agent, replay_sample_bytes
 from sda.train.distributed import Ranks, average_gradients
 from sda.train.logs import RunLogger
 from sda.train.segments import SegmentedTrainer
@@ -59,6 +59,7 @@ def latent_scores(z_hat: torch.Tensor, z: torch.Tensor) -> dict:
 
 class Stage2Trainer(SegmentedTrainer):
     structural = STAGE2_STRUCTURAL
+    newest_only_sidecars = (REPLAY,)  # the buffer is hundreds of MB: one copy beside the newest checkpoint
 
     def __init__(self, cfg: TrainConfig, out_dir: Path, logger: RunLogger, ranks: Ranks = Ranks()):
         stage2 = cfg.stage2
@@ -90,6 +91,23 @@ class Stage2Trainer(SegmentedTrainer):
         self.buffer = TensorDictReplayBuffer(
             storage=LazyMemmapStorage(stage2.buffer_size, scratch_dir=scratch, device="cpu"),
             batch_size=stage2.batch_size)
+        self.report_replay_disk(scratch, replay_sample_bytes(cfg.model, stage2, self.stage1.obs))
+
+    def report_replay_disk(self, scratch: Path, sample_bytes: int):
+        """Say, before the first batch, the disk the replay buffer will take when full: its
+        working copy under ``RUN/replay`` and the copy beside the newest checkpoint, three
+        copies for a moment while a checkpoint replaces the previous one; warn when the
+        disk has less free."""
+        full = self.stage2.buffer_size * sample_bytes / 2**20
+        free = free_mib(self.out_dir)
+        log.info("stage 2's replay buffer takes up to %.0f MiB on disk when full (stage2.buffer_size=%d samples of "
+                 "%d bytes): its working copy in %s and one beside the newest checkpoint, %.0f MiB while a "
+                 "checkpoint is written; %.0f MiB are free", 2 * full, self.stage2.buffer_size, sample_bytes,
+                 scratch, 3 * full, free)
+        if free < 3 * full:
+            log.warning("the disk of %s has %.0f MiB free, less than the %.0f MiB the replay buffer and its "
+                        "checkpoint copies need when full: lower stage2.buffer_size, or write elsewhere "
+                        "(hydra.run.dir=...)", self.out_dir, free, 3 * full)
 
     def synced_module(self):
         return self.adapter
@@ -108,7 +126,12 @@ class Stage2Trainer(SegmentedTrainer):
         return {REPLAY: self.buffer.dumps} if len(self.buffer) else {}
 
     def load_sidecars(self, checkpoint, state: dict):
-        replay = read_sidecar(checkpoint, state, REPLAY)
+        try:
+            replay = read_sidecar(checkpoint, state, REPLAY)
+        except FileNotFoundError as err:  # an older checkpoint, resumed because the newest was unreadable
+            log.warning("%s: only the newest checkpoint keeps its replay buffer; the resumed run starts with an "
+                        "empty buffer, so its curve differs from an uninterrupted run's", err)
+            return
         if replay is not None:
             self.buffer.loads(replay)
         elif int(state["frames"]) > 0 and "sidecars" not in state:
