@@ -290,3 +290,43 @@ def test_make_torchrl_env_takes_the_task_preset_by_name():
     assert make_torchrl_env(1).cfg.scene_width == [8.0, 12.0]  # the default task
     with pytest.raises(ValueError, match="known presets: .*'search'"):
         make_torchrl_env(1, preset="serch")
+
+
+@pytest.mark.slow
+def test_sb3_recurrent_ppo_trains_on_the_sb3_vec_env_unchanged():
+    """sb3-contrib's RecurrentPPO with its own MultiInputLstmPolicy, on what a deployed
+    policy sees (depth in [0, 1] and the detector's boxes), through examples/sb3_recurrent_ppo.py."""
+    import importlib.util
+    from pathlib import Path
+    path = Path(__file__).resolve().parents[1] / "examples" / "sb3_recurrent_ppo.py"
+    spec = importlib.util.spec_from_file_location("sb3_recurrent_ppo", path)
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    result = example.train(example.parse_args(["--total-timesteps", "2048", "--n-envs", "8", "--n-steps", "64",
+                                               "--n-epochs", "1", "--batch-size", "512", "--max-steps", "64",
+                                               "--env-id", "sda/SocialNavEasy-v0"]))
+    assert result["timesteps"] == 2048 and result["episodes"] == 8 * 2048 // (8 * 64)  # every episode ended
+    assert 0.0 <= result["S"] <= 1.0 and np.isfinite(result["F"])
+
+
+def test_the_sb3_vec_env_observes_the_deployed_inputs_and_follows_sb3s_conventions():
+    from stable_baselines3.common.vec_env.util import obs_space_info
+
+    from sda.envs.sb3 import sb3_vec_env
+    from sda.sim.detector import target_boxes
+    env = sb3_vec_env("sda/SocialNavEasy-v0", n_envs=2, seed=3, max_steps=5)
+    keys, shapes, _ = obs_space_info(env.observation_space)
+    assert sorted(keys) == ["bbox", "depth"] and shapes == {"depth": (1, 24, 32), "bbox": (1, 5)}
+    obs = env.reset()
+    assert obs["depth"].max() <= 1.0 and obs["depth"].dtype == np.float32
+    for _ in range(5):
+        env.step_async(np.zeros((2, 2), np.float32))
+        obs, rewards, dones, infos = env.step_wait()
+    assert dones.all() and all(info["TimeLimit.truncated"] for info in infos)
+    assert set(infos[0]["terminal_observation"]) == {"depth", "bbox"}
+    assert infos[0]["terminal_observation"]["bbox"].shape == (1, 5)
+    hit = np.zeros((1, 4, 8), np.uint8)
+    hit[0, 1:3, 2:4] = 3  # the target humanoid (HIT_HUMANOID) in rows 1-2, columns 2-3
+    assert target_boxes(hit).tolist() == [[2 / 8, 1 / 4, 4 / 8, 3 / 4, 1.0]]
+    with pytest.raises(ValueError, match="keys=.*choose from"):
+        sb3_vec_env(n_envs=1, keys=("hit_id",))

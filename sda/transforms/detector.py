@@ -1,24 +1,19 @@
 """Humanoid detector: a bounding box of the target humanoid from per-pixel hit ids.
 
-The simulator labels every depth pixel with what its ray hit; the target humanoid is
-``HIT_HUMANOID`` (other humanoids are ``HIT_HUMANOID + k`` and are not the target). The
-box is ``[x1, y1, x2, y2, visible]`` per camera, in image fractions: x1 = first column /
-W, x2 = (last column + 1) / W, likewise for rows; all zeros when no pixel shows the
-target. Stateless, so a reset only recomputes it.
+The box is ``[x1, y1, x2, y2, visible]`` per camera, in image fractions, all zeros when
+no pixel shows the target (``sda.sim.detector`` computes it on the CPU and says how).
+Stateless, so a reset only recomputes it.
 """
 
 from __future__ import annotations
 
-import numba
-import numpy as np
 import torch
 from tensordict import TensorDictBase
 from torchrl.data import Bounded, Composite
 from torchrl.envs.transforms import Transform
 
+from sda.sim.detector import target_boxes
 from sda.sim.raycast import HIT_HUMANOID
-
-BOX_SIZE = 5  # numbers per camera in "bbox": x1, y1, x2, y2, visible
 
 
 def target_bbox(hit_id: torch.Tensor, target: int = HIT_HUMANOID) -> torch.Tensor:
@@ -28,27 +23,8 @@ def target_bbox(hit_id: torch.Tensor, target: int = HIT_HUMANOID) -> torch.Tenso
     the whole image scan); elsewhere the same result comes from torch ops.
     """
     if hit_id.device.type == "cpu":
-        flat = hit_id.reshape(-1, *hit_id.shape[-2:]).numpy()
-        return torch.from_numpy(_bbox_loop(flat, target)).reshape(hit_id.shape[:-2] + (BOX_SIZE,))
+        return torch.from_numpy(target_boxes(hit_id.numpy(), target))
     return _bbox_torch(hit_id, target)
-
-
-@numba.njit(cache=True)
-def _bbox_loop(hit, target):
-    n, height, width = hit.shape
-    out = np.zeros((n, 5), dtype=np.float32)
-    for i in range(n):
-        x1, y1, x2, y2 = width, height, -1, -1
-        for r in range(height):
-            for c in range(width):
-                if hit[i, r, c] == target:
-                    x1, x2 = min(x1, c), max(x2, c)
-                    y1, y2 = min(y1, r), max(y2, r)
-        if x2 >= 0:
-            out[i, 0], out[i, 1] = x1 / width, y1 / height
-            out[i, 2], out[i, 3] = (x2 + 1) / width, (y2 + 1) / height
-            out[i, 4] = 1.0
-    return out
 
 
 def _bbox_torch(hit_id: torch.Tensor, target: int) -> torch.Tensor:
