@@ -2,7 +2,7 @@
 ``python train.py +exp=traj20 stage=2 stage1_checkpoint=RUN_DIR`` its adapter. The same
 command as ``sda-train`` and ``python -m sda.train`` (``sda/train/cli.py``)."""
 
-from sda.train.cli import main
+from sda.commands import train as main
 
 if __name__ == "__main__":
     main()

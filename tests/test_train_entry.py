@@ -267,3 +267,18 @@ def test_a_config_built_in_python_is_the_one_the_command_line_trains():
     register_configs()
     with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base=None):
         assert train_config(compose("config", [])).to_dict() == TrainConfig().to_dict()
+
+
+@pytest.mark.parametrize("script, config_name", [("train.py", "config"), ("evaluate.py", "evaluate")])
+def test_help_answers_from_the_config_files_with_hydras_own_text(script, config_name):
+    """``--help`` took 6-15 s (torch, TorchRL and MuJoCo are imported before Hydra prints
+    it); it now prints the same text as Hydra's help without importing torch."""
+    from sda.commands import help_text
+    probe = ("import runpy, sys; sys.argv = [{s!r}, '--help']; runpy.run_path({s!r}, run_name='__main__'); "
+             "print('TORCH' if 'torch' in sys.modules else 'NO TORCH')").format(s=str(ROOT / script))
+    fast = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, cwd=ROOT, timeout=120)
+    assert fast.stdout == help_text(config_name) + "\nNO TORCH\n"
+    cli = "sda.train.cli" if script == "train.py" else "sda.eval.cli"
+    hydra = subprocess.run([sys.executable, "-c", f"import sys; sys.argv = ['x', '--help']; from {cli} import main; "
+                            "main()"], capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert hydra.stdout == help_text(config_name) + "\n"

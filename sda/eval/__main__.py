@@ -1,5 +1,5 @@
 """``python -m sda.eval``: the evaluation command (``sda.eval.cli``)."""
 
-from sda.eval.cli import main
+from sda.commands import evaluate as main
 
 main()

@@ -1,5 +1,5 @@
 """``python -m sda.train``: the training command (``sda.train.cli``)."""
 
-from sda.train.cli import main
+from sda.commands import train as main
 
 main()

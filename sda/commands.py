@@ -1,0 +1,53 @@
+"""The console commands ``sda-train`` and ``sda-eval`` (and ``train.py`` / ``evaluate.py``).
+
+``--help`` answers from the config files alone, in a fraction of a second: the full
+command imports torch, TorchRL and MuJoCo (several seconds on a laptop) before Hydra
+prints the same text. Everything else goes to ``sda.train.cli`` / ``sda.eval.cli``.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from omegaconf import OmegaConf
+
+from sda.resources import config_dirs
+
+HELP_FLAGS = ("--help", "-h")
+
+
+def train() -> None:
+    if not print_help("config"):
+        from sda.train.cli import main
+        main()
+
+
+def evaluate() -> None:
+    if not print_help("evaluate"):
+        from sda.eval.cli import main
+        main()
+
+
+def print_help(config_name: str, argv: list[str] | None = None) -> bool:
+    """Print the command's help and return True when ``argv`` asks only for it."""
+    args = sys.argv[1:] if argv is None else argv
+    if not args or args[0] not in HELP_FLAGS or len(args) > 1:
+        return False
+    print(help_text(config_name))
+    return True
+
+
+def help_text(config_name: str) -> str:
+    """Hydra's ``--help`` for a primary config: its ``hydra.help.template`` with
+    ``$APP_CONFIG_GROUPS`` listed as Hydra lists them (every group but Hydra's own, its
+    options sorted, one line per group; the sweep files are the ``sweep`` group)."""
+    conf, sweeps = config_dirs()
+    template = OmegaConf.load(conf / f"{config_name}.yaml").hydra.help.template
+    groups: dict[str, list[str]] = {"sweep": [p.stem for p in sweeps.glob("*.yaml")]}
+    for path in conf.rglob("*.yaml"):
+        group = path.parent.relative_to(conf).as_posix()
+        if group != "." and not group.startswith("hydra"):
+            groups.setdefault(group, []).append(path.stem)
+    listing = "\n".join(f"{group}: {', '.join(sorted(options))}" for group, options in sorted(groups.items()))
+    return template.replace("$APP_CONFIG_GROUPS", listing + "\n")
