@@ -49,7 +49,7 @@ def parse_args(argv=None):
 
 
 def make_envs(args):
-    kwargs = {"max_steps": args.max_steps, "max_episode_steps": args.max_steps} if args.max_steps else {}
+    kwargs = {"max_steps": args.max_steps} if args.max_steps else {}
     if args.vectorization == "sync":
         kwargs["vector_kwargs"] = {"autoreset_mode": AutoresetMode.SAME_STEP}
     return gym.make_vec(args.env_id, num_envs=args.num_envs, vectorization_mode=args.vectorization, **kwargs)

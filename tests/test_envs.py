@@ -149,10 +149,17 @@ def test_a_video_clip_across_episodes_of_different_apartments_keeps_one_frame_si
     assert video.stat().st_size > 1000
 
 
-def test_the_spec_gives_each_id_its_episode_length():
-    assert gym.spec(sda.ENV_ID).max_episode_steps == 1500
-    assert gym.spec("sda/SocialNavEasy-v0").max_episode_steps == 128
-    assert gym.make(sda.ENV_ID, max_steps=3000, max_episode_steps=3000).spec.max_episode_steps == 3000
+def test_the_episode_length_is_the_tasks_max_steps_and_no_time_limit_cuts_it_shorter():
+    """``gym.make(ID, max_steps=2000)`` was cut at the spec's 1,500 steps by its TimeLimit."""
+    assert gym.spec(sda.ENV_ID).max_episode_steps is None and gym.spec("sda/SocialNavEasy-v0").max_episode_steps is None
+    env = gym.make("sda/SocialNavEasy-v0", max_steps=200)  # the preset's episodes are 128 steps
+    env.reset(seed=0)
+    steps, done = 0, False
+    while not done:
+        _, _, terminated, truncated, _ = env.step(np.zeros(2, np.float32))
+        steps, done = steps + 1, terminated or truncated
+    assert (steps, truncated) == (200, True)
+    assert gym.make(sda.ENV_ID, max_episode_steps=3000).spec.max_episode_steps == 3000  # a TimeLimit when asked
     from sda.envs.gym_env import SocialNavEnv
     with pytest.raises(ValueError, match="render_mode='ansi' is not supported"):
         SocialNavEnv(render_mode="ansi")
@@ -178,9 +185,6 @@ def test_import_sda_registers_the_ids_without_torch_torchrl_or_mujoco():
     import subprocess
     import sys
 
-    from sda.envs.registration import EPISODE_STEPS
-    from sda.sim.config import SimConfig
-    assert EPISODE_STEPS == SimConfig().max_steps
     code = ("import sys, sda, gymnasium as gym; assert 'sda/SocialNavSearch-v0' in gym.registry; "
             "print(sorted(m for m in ('torch', 'torchrl', 'tensordict', 'mujoco', 'numba') if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
