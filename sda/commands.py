@@ -8,7 +8,6 @@ prints the same text. Everything else goes to ``sda.train.cli`` / ``sda.eval.cli
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
 from omegaconf import OmegaConf
 
