@@ -381,5 +381,22 @@ def test_every_batch_logs_where_its_time_went(tmp_path):
     np.testing.assert_allclose(phases["simulate"] + phases["infer"] + phases["plumbing"], phases["collect"],
                                rtol=1e-6)
     assert not t.policy._forward_hooks and not t.policy._forward_pre_hooks
-    for key in ("action_scale", "action_abs", "advantage_std", "value_target_std"):
+    for key in ("action_scale", "action_abs", "action_loc_std", "advantage_std", "value_target_std"):
         assert (read_curve(tmp_path, f"train/{key}")[1] > 0).all(), key
+
+
+def test_the_action_loc_spread_is_zero_for_a_policy_that_ignores_what_it_sees():
+    """``train/action_loc_std``: the deterministic action's spread over a batch, per action
+    dimension, averaged: 0 for one fixed action, the dims' std otherwise."""
+    import torch
+    from tensordict import TensorDict
+
+    from sda.train.stage1 import policy_stats
+
+    def batch(loc):
+        n = loc.shape[0]
+        return TensorDict({"loc": loc, "scale": torch.ones(n, 2), "action": torch.zeros(n, 2),
+                           "advantage": torch.arange(n, dtype=torch.float32), "value_target": torch.ones(n)}, [n])
+    assert policy_stats(batch(torch.tensor([[0.6, 0.9]]).repeat(8, 1)))["train/action_loc_std"] == 0.0
+    varying = torch.tensor([[0.0, 1.0], [2.0, 1.0], [0.0, 3.0], [2.0, 3.0]])
+    assert policy_stats(batch(varying))["train/action_loc_std"] == pytest.approx(float(np.std([0, 2, 0, 2], ddof=1)))

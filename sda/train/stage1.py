@@ -55,10 +55,15 @@ def next_values(data: TensorDict, critic) -> torch.Tensor:
 
 def policy_stats(data: TensorDict) -> dict:
     """What the loss terms do not show of a collected batch: the policy's action scale
-    (the distribution's scale parameter; pre-squash for the TanhNormal) and mean |action|,
-    and the spread of the advantages before any normalisation and of the value targets
-    (how much learning signal the batch carries)."""
+    (the distribution's scale parameter; pre-squash for the TanhNormal) and mean |action|;
+    how much its deterministic action varies with what it sees (``action_loc_std``: the
+    spread of the location parameter over the batch's steps, mean over action dims; near 0,
+    the policy acts alike whatever it observes, which is how the Baseline without privileged
+    input fails: it drives one fixed arc); and the spread of the advantages before any
+    normalisation and of the value targets (how much learning signal the batch carries)."""
+    loc = data["loc"].reshape(-1, data["loc"].shape[-1])
     return {"train/action_scale": data["scale"].mean().item(), "train/action_abs": data["action"].abs().mean().item(),
+            "train/action_loc_std": loc.std(0).mean().item(),
             "train/advantage_std": data["advantage"].std().item(),
             "train/value_target_std": data["value_target"].std().item()}
 
