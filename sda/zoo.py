@@ -2,6 +2,8 @@
 
     python -m sda.zoo list                                  # every policy, its seeds and metrics
     python -m sda.zoo eval sda_stage2_boxes --seed 1 --episodes 10
+    python -m sda.zoo fetch sda_stage2_boxes --seed 0 --url BASE   # into the cache, from a release bundle
+    python -m sda.zoo pack OUT                              # the release bundle, from a checkout
 
     import sda.zoo
     agent = sda.zoo.load("sda_stage2_boxes", seed=1)        # a LoadedAgent (sda.models.loading)
@@ -11,8 +13,10 @@ Each entry names its row of the study's or a paper table's, the agent kind that 
 its runs (under ``results/study/`` or ``results/tables/runs/``; one finished, weights-only
 checkpoint per training seed, with its sha256), the committed evaluation its metrics come from, and the sweep file and
 ``+exp`` row that trained it (``sweeps/NAME.yaml``; every run is ``env=search`` with the
-study's pinned shape). The weights live in the repository's ``results/``: the zoo works
-from a checkout. Loading checks the file's sha256 first.
+study's pinned shape). The weights live in the repository's ``results/``; an installed
+package without them downloads a seed from a release bundle (``fetch``: one file per
+seed, ``NAME_seedN.pt``, at ``$SDA_ZOO_URL`` or ``--url``) into the cache
+(``$SDA_ZOO_DIR``, default ``~/.cache/sda/zoo``). Loading checks the file's sha256 first.
 """
 
 from __future__ import annotations
@@ -20,6 +24,9 @@ from __future__ import annotations
 import argparse
 import functools
 import hashlib
+import os
+import shutil
+import urllib.request
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -227,18 +234,82 @@ def entry(name: str) -> ZooEntry:
     return zoo[name]
 
 
+def zoo_dir() -> Path:
+    """The download cache: ``$SDA_ZOO_DIR``, else ``~/.cache/sda/zoo``."""
+    return Path(os.environ.get("SDA_ZOO_DIR") or Path.home() / ".cache" / "sda" / "zoo")
+
+
+def bundle_name(name: str, seed: int) -> str:
+    """A policy's seed in a release bundle and in the cache: ``NAME_seedN.pt``."""
+    return f"{name}_seed{seed}.pt"
+
+
 def checkpoint(name: str, seed: int = 0) -> Path:
-    """The verified checkpoint file of a zoo policy's seed."""
+    """The verified checkpoint file of a zoo policy's seed: a checkout's run under
+    ``results/``, else the download cache's copy (``python -m sda.zoo fetch``)."""
     item = entry(name)
     run = item.run(seed)
-    if not run.is_dir():
-        raise FileNotFoundError(f"{run} is missing: the zoo's weights are in the SDA repository's results/ "
-                                "(use SDA from a checkout; `python -m sda.zoo list` says where they are looked for)")
-    path = resolve_checkpoint(run)
-    digest = hashlib.sha256(path.read_bytes()).hexdigest()
-    if digest != item.sha256[seed]:
-        raise ValueError(f"{path} has sha256 {digest}, not the zoo's {item.sha256[seed]}: the file changed")
+    cached = zoo_dir() / bundle_name(name, seed)
+    if run.is_dir():
+        path = resolve_checkpoint(run)
+    elif cached.is_file():
+        path = cached
+    else:
+        raise FileNotFoundError(f"{name} seed {seed} is neither in a checkout ({run}) nor in the download cache "
+                                f"({cached}): `python -m sda.zoo fetch {name} --seed {seed}` downloads it "
+                                "(`python -m sda.zoo list` says where weights are looked for)")
+    check_digest(path, item.sha256[seed])
     return path
+
+
+def check_digest(path: Path, expected: str) -> None:
+    digest = hashlib.sha256(path.read_bytes()).hexdigest()
+    if digest != expected:
+        raise ValueError(f"{path} has sha256 {digest}, not the zoo's {expected}: the file changed")
+
+
+def fetch(name: str, seed: int = 0, base_url: str | None = None) -> Path:
+    """Download a policy's seed from a release bundle (``base_url``/NAME_seedN.pt, the
+    base from ``$SDA_ZOO_URL`` when not given) into the cache, and return it. The file is
+    written under a temporary name and kept only if its sha256 is the registry's."""
+    item = entry(name)
+    expected = item.sha256.get(seed)
+    if expected is None:
+        raise ValueError(f"seed={seed} is not in the zoo for {name}; its seeds are {sorted(item.sha256)}")
+    base = base_url or os.environ.get("SDA_ZOO_URL", "")
+    if not base:
+        raise ValueError("no release to download from: give the base URL of a zoo bundle (--url, or $SDA_ZOO_URL); "
+                         "`python -m sda.zoo pack OUT` writes one from a checkout's results/")
+    target = zoo_dir() / bundle_name(name, seed)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    partial = target.with_suffix(".part")
+    url = f"{base.rstrip('/')}/{bundle_name(name, seed)}"
+    try:
+        with urllib.request.urlopen(url, timeout=60) as response, open(partial, "wb") as out:
+            shutil.copyfileobj(response, out)
+        check_digest(partial, expected)
+    except (OSError, ValueError) as err:
+        partial.unlink(missing_ok=True)
+        raise ValueError(f"could not fetch {name} seed {seed} from {url}: {err}") from None
+    os.replace(partial, target)
+    return target
+
+
+def pack(out: Path, names=None) -> list[Path]:
+    """A release bundle from a checkout: each policy's seed (all, or ``names``) as
+    ``NAME_seedN.pt`` in ``out``, checked against the registry, with ``SHA256SUMS``;
+    upload the folder's files as release assets and point ``$SDA_ZOO_URL`` at them."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    written, sums = [], []
+    for name in names or list(registry()):
+        for seed, digest in sorted(entry(name).sha256.items()):
+            target = out / bundle_name(name, seed)
+            shutil.copyfile(checkpoint(name, seed), target)
+            written.append(target)
+            sums.append(f"{digest}  {target.name}\n")
+    (out / "SHA256SUMS").write_text("".join(sums))
+    return written
 
 
 def load(name: str, seed: int = 0) -> LoadedAgent:
@@ -275,13 +346,14 @@ def weights_here() -> bool:
 def locations() -> str:
     """Every policy and seed with where its weights are looked for, and whether they are there."""
     lines = [f"The zoo's weights are looked for under {ROOT / 'results'}"
-             + ("" if weights_here() else " (not here: they are in a checkout of the SDA repository's results/)"),
+             + ("" if weights_here() else " (not here: they are in a checkout of the SDA repository's results/)")
+             + f", then in the download cache {zoo_dir()} (`python -m sda.zoo fetch NAME --seed N`)",
              "", "| name | seed | agent | row | weights |", "|---|---|---|---|---|"]
     for name, item in registry().items():
         for seed in sorted(item.sha256):
-            run = item.run(seed)
-            lines.append(f"| `{name}` | {seed} | {item.agent} | {item.row} | "
-                         f"{run if run.is_dir() else 'not here'} |")
+            run, cached = item.run(seed), zoo_dir() / bundle_name(name, seed)
+            where = run if run.is_dir() else cached if cached.is_file() else "not here"
+            lines.append(f"| `{name}` | {seed} | {item.agent} | {item.row} | {where} |")
     return "\n".join(lines) + "\n"
 
 
@@ -336,11 +408,24 @@ def main(argv=None):
     run.add_argument("--seed", type=at_least(0), default=0)
     run.add_argument("--episodes", type=at_least(1), default=10)
     run.add_argument("--threads", type=at_least(0), default=1, help="torch/numba threads; 0: automatic")
+    get = commands.add_parser("fetch", help="download one policy's seed into the cache, checked by its sha256")
+    get.add_argument("name")
+    get.add_argument("--seed", type=at_least(0), default=0)
+    get.add_argument("--url", default=None, help="the release bundle's base URL (default: $SDA_ZOO_URL)")
+    bundle = commands.add_parser("pack", help="write the release bundle (every policy's seeds) from a checkout")
+    bundle.add_argument("out")
     args = parser.parse_args(argv)
     if args.command == "list":
         print(table() if weights_here() else locations(), end="")
         if args.write:
             write_tables()
+        return
+    if args.command in ("fetch", "pack"):
+        try:
+            print(fetch(args.name, args.seed, args.url) if args.command == "fetch" else
+                  f"{len(pack(Path(args.out)))} files and SHA256SUMS in {args.out}")
+        except (ValueError, FileNotFoundError) as err:
+            parser.exit(2, f"python -m sda.zoo {args.command}: error: {err}\n")
         return
     _, summary = evaluate(args.name, args.seed, args.episodes, args.threads)
     print(" ".join(f"{k} {summary['mean'][k]:.2f}" for k in METRICS))

@@ -100,3 +100,40 @@ def test_the_zoo_imports_and_lists_where_its_weights_are_looked_for_without_a_ch
             zoo.checkpoint("baseline", 0)
     finally:
         zoo.registry.cache_clear()
+
+
+def test_a_wheel_user_fetches_a_policy_from_a_release_bundle_checked_by_its_sha256(tmp_path, monkeypatch, capsys):
+    """``pack`` writes the bundle from this checkout; a local HTTP server on the loopback
+    address serves it; an installation without results/ fetches a seed into its cache and
+    loads it; a tampered download is refused and leaves nothing in the cache."""
+    import functools
+    import http.server
+    import threading
+    bundle = tmp_path / "release"
+    (written,) = zoo.pack(bundle, names=["baseline"])[:1]
+    assert written.name == "baseline_seed0.pt" and "baseline_seed0.pt" in (bundle / "SHA256SUMS").read_text()
+    handler = functools.partial(http.server.SimpleHTTPRequestHandler, directory=str(bundle))
+    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    url = f"http://127.0.0.1:{server.server_address[1]}"
+    monkeypatch.setattr(zoo, "ROOT", tmp_path / "site-packages")  # as a wheel sees it: no results/
+    monkeypatch.setenv("SDA_ZOO_DIR", str(tmp_path / "cache"))
+    zoo.registry.cache_clear()
+    try:
+        with pytest.raises(FileNotFoundError, match="python -m sda.zoo fetch baseline --seed 0"):
+            zoo.load("baseline", seed=0)
+        zoo.main(["fetch", "baseline", "--seed", "0", "--url", url])
+        assert capsys.readouterr().out.strip() == str(tmp_path / "cache" / "baseline_seed0.pt")
+        assert zoo.load("baseline", seed=0).kind == "stage1"
+        assert f"| `baseline` | 0 | stage1 | Baseline | {tmp_path / 'cache' / 'baseline_seed0.pt'} |" in zoo.locations()
+        (bundle / "baseline_seed1.pt").write_bytes(b"not the weights")  # a tampered download
+        with pytest.raises(ValueError, match="sha256 .*, not the zoo's"):
+            zoo.fetch("baseline", 1, url)
+        assert sorted(p.name for p in (tmp_path / "cache").iterdir()) == ["baseline_seed0.pt"]
+        monkeypatch.delenv("SDA_ZOO_URL", raising=False)
+        with pytest.raises(SystemExit):
+            zoo.main(["fetch", "baseline"])
+        assert "no release to download from" in capsys.readouterr().err
+    finally:
+        server.shutdown()
+        zoo.registry.cache_clear()
