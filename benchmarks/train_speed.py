@@ -98,7 +98,7 @@ def row_overrides(name: str, args, tmp: str) -> list[str]:
     if name.startswith("stage2"):
         stage1 = Path(tmp) / f"{name}_stage1"
         if not stage1.is_dir():
-            timed([*TRAIN, f"+exp={args.exp}", "logger=csv", "total_frames=2048", "checkpoint_every=2048",
+            timed([*TRAIN, f"+exp={args.exp}", "env=train", "logger=csv", "total_frames=2048", "checkpoint_every=2048",
                    *args.overrides, *[o for o in overrides if o != "stage=2"], f"hydra.run.dir={stage1}"])
         overrides = [*overrides, f"stage1_checkpoint={stage1}"]
     return overrides
@@ -123,7 +123,7 @@ def main():
         parser.error(f"--repeat {args.repeat}: give at least 1")
     if not (ROOT / "conf" / "exp" / f"{args.exp}.yaml").is_file():
         parser.error(f"--exp {args.exp}: no conf/exp/{args.exp}.yaml")
-    common = [f"+exp={args.exp}", "logger=csv", "logger.progress=false", f"total_frames={args.frames}",
+    common = [f"+exp={args.exp}", "env=train", "logger=csv", "logger.progress=false", f"total_frames={args.frames}",
               f"checkpoint_every={args.frames // 4}", *args.overrides]
     auto = compute_dtype("auto", torch.device("cpu")) or torch.float32
     print(f"{machine_description()}; torch CPU capability {torch.backends.cpu.get_cpu_capability()}; "

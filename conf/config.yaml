@@ -2,7 +2,7 @@
 # Groups: env/, model/, algo/, logger/, and exp/ (one file per stage-1 row of the paper).
 defaults:
   - train_schema
-  - env: train
+  - env: search
   - model: sda
   - algo: ppo
   - logger: offline
@@ -22,8 +22,8 @@ hydra:
       Usage: sda-train [+exp=ROW] [KEY=VALUE ...]          one run
              sda-train -m +sweep=NAME [KEY=VALUE ...]      a sweep (Hydra multirun)
 
-        sda-train +exp=traj20                               stage 1 of SDA (trajectory N = 20)
-        sda-train +exp=traj20 env=search total_frames=5120000
+        sda-train +exp=traj20                               stage 1 of SDA (N = 20), the study's task and budget
+        sda-train +exp=traj20 +preset=quick                 a 20,000-frame try on the small task
         sda-train +exp=traj20 resume=true hydra.run.dir=RUN continue a stopped run
         sda-train -m +sweep=main_table resume=auto          start or continue every job of a sweep
         sda-train +exp=traj20 stage=2 stage1_checkpoint=RUN the adapter on a stage-1 run

@@ -25,8 +25,8 @@ from omegaconf import DictConfig, OmegaConf
 
 from sda.config_checks import CheckedConfig
 from sda.models.config import ModelConfig, Stage2Config
-from sda.resources import check_memory, config_dirs
-from sda.sim.config import SimConfig
+from sda.resources import check_memory, config_dirs, env_preset
+from sda.sim.config import SimConfig, make_config
 from sda.transforms.stack import TransformsConfig
 
 log = logging.getLogger(__name__)
@@ -136,6 +136,7 @@ def check_device(device: str) -> None:
         raise ValueError(f"device={device!r} but only {torch.cuda.device_count()} CUDA device(s) are visible")
 
 
+STUDY_TASK = "search"  # the env preset (conf/env/) a training run takes by default: the study's
 STAGES = (1, 2)  # 1: PPO with privileged inputs; 2: the adapter, on a frozen stage-1 policy
 
 
@@ -146,8 +147,10 @@ class TrainConfig(CheckedConfig):
     stage1_checkpoint: str = ""  # stage 2: a stage-1 checkpoint file or run directory
     init_from: str = ""  # start from another run's weights (a checkpoint file or run dir): fine-tuning
     # with a new optimiser and frame count; stage 2 takes the stage-1 policy and the adapter from it
-    total_frames: int = 20_000  # env steps to train for, rounded up to whole batches
-    checkpoint_every: int = 10_000  # env steps between checkpoints, rounded down to whole batches
+    # env steps to train for, rounded up to whole batches: the study's budget (results/study,
+    # docs/results.md); +preset=quick trains 20,000 on the small default task
+    total_frames: int = 5_120_000
+    checkpoint_every: int = 204_800  # env steps between checkpoints (~4 min), rounded down to whole batches
     # env steps between held-out evaluations (deterministic, val-split episodes
     # 0..eval_episodes-1, logged as heldout/S, F, ...), at the first checkpoint at or after
     # each multiple; 0: none. 409,600: about 8 % of the wall time of a default stage-1 run on
@@ -166,7 +169,9 @@ class TrainConfig(CheckedConfig):
     seed: int = 0  # seeds the model's initialisation, the envs and the policy's sampling
     device: str = "cpu"  # where the networks run ("cuda" on a GPU machine); simulation stays on CPU
     threads: int = 0  # torch/numba threads of this process; 0: the cores divided by the jobs sharing them
-    env: SimConfig = field(default_factory=SimConfig)
+    # the study's task (env=search: the calibrated apartments and far starts); env=train is
+    # SimConfig's own default, the small task
+    env: SimConfig = field(default_factory=lambda: make_config(**env_preset(STUDY_TASK)))
     transforms: TransformsConfig = field(default_factory=TransformsConfig)
     model: ModelConfig = field(default_factory=ModelConfig)
     algo: PPOConfig = field(default_factory=PPOConfig)

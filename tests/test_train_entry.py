@@ -253,11 +253,34 @@ def test_no_default_config_file_restates_a_dataclass_default():
     from sda.models.config import ModelConfig
     from sda.sim.config import RewardConfig, SimConfig
     files = {"config.yaml": TrainConfig(), "evaluate.yaml": EvalConfig(), "algo/ppo.yaml": PPOConfig(),
-             "model/sda.yaml": ModelConfig(), "env/train.yaml": SimConfig(), "logger/offline.yaml": LoggerConfig(),
-             "env/reward/sda.yaml": RewardConfig()}
+             "model/sda.yaml": ModelConfig(), "logger/offline.yaml": LoggerConfig(), "env/reward/sda.yaml": RewardConfig()}
     for name, default in files.items():
         node = yaml.safe_load((ROOT / "conf" / name).read_text()) or {}
         assert restated_defaults(node, default) == [], name
+    # env/search.yaml is the one home of the study's task, which TrainConfig's default reads;
+    # env=train resets what it changes, to SimConfig's own values
+    small = yaml.safe_load((ROOT / "conf" / "env" / "train.yaml").read_text())
+    small.pop("defaults")
+    assert small == {k: getattr(SimConfig(), k) for k in small}
+
+
+def test_the_headline_command_trains_the_studys_task_and_budget_and_quick_is_one_preset():
+    """``python train.py +exp=traj20`` trained 20,000 frames on the small task while the
+    results are env=search runs of 5.12M frames; ``+preset=quick`` is the short try."""
+    from hydra import compose, initialize_config_dir
+
+    from sda.config import register_configs, train_config
+    from sda.resources import env_preset
+    from sda.sim.config import SimConfig, make_config
+    register_configs()
+    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base=None):
+        headline = train_config(compose("config", ["+exp=traj20"]))
+        quick = train_config(compose("config", ["+exp=traj20", "+preset=quick"]))
+        quick_easy = train_config(compose("config", ["+exp=traj20", "+preset=quick", "env=easy"]))
+    assert headline.total_frames == 5_120_000 and headline.env == make_config(**env_preset("search"))
+    assert (headline.transforms.traj_length, headline.model.privileged) == (20, "traj")
+    assert quick.total_frames == 20_000 and quick.eval_every == 0 and quick.env == SimConfig()
+    assert quick_easy.env == make_config(**env_preset("easy"))  # a task given on the command line wins
 
 
 def test_a_config_built_in_python_is_the_one_the_command_line_trains():

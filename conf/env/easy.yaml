@@ -1,5 +1,8 @@
 # A small, easy setting for smoke tests and learning checks: one scene, a humanoid that
 # mostly stands still, starts 1.5-4 m away and may be in view, short episodes.
+defaults:
+  - train
+  - _self_
 split: train
 num_scenes: 1
 human_speed: 0.3

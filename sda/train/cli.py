@@ -1,7 +1,7 @@
 """``sda-train`` / ``python -m sda.train`` / ``python train.py``: stage 1 or stage 2.
 
-    sda-train +exp=traj20                               # stage 1, default model, small budget
-    sda-train +exp=traj20 total_frames=2000000
+    sda-train +exp=traj20                               # stage 1 on the study's task and budget
+    sda-train +exp=traj20 +preset=quick                 # a 20,000-frame try on the small apartments
     sda-train +exp=traj20 resume=true hydra.run.dir=outputs/<that run>
     sda-train -m +sweep=main_table resume=auto            # start or continue every job of a sweep
     sda-train -m +exp=traj1,traj5,traj20,traj50         # a sweep (Hydra multirun)
