@@ -253,7 +253,8 @@ def test_no_default_config_file_restates_a_dataclass_default():
     from sda.models.config import ModelConfig
     from sda.sim.config import RewardConfig, SimConfig
     files = {"config.yaml": TrainConfig(), "evaluate.yaml": EvalConfig(), "algo/ppo.yaml": PPOConfig(),
-             "model/sda.yaml": ModelConfig(), "logger/offline.yaml": LoggerConfig(), "env/reward/sda.yaml": RewardConfig()}
+             "model/sda.yaml": ModelConfig(), "logger/offline.yaml": LoggerConfig(),
+             "env/reward/sda.yaml": RewardConfig()}
     for name, default in files.items():
         node = yaml.safe_load((ROOT / "conf" / name).read_text()) or {}
         assert restated_defaults(node, default) == [], name
