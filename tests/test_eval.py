@@ -86,3 +86,28 @@ def test_trained_agents_and_the_zero_latent_control(tmp_path, stage1_run):
         load_agent(stage1_run, "stage1", make_config(depth_width=64))
     with pytest.raises(FileNotFoundError, match="no checkpoint under"):
         load_agent(tmp_path, "stage1", sim)
+
+
+def test_the_action_statistics_show_a_policy_that_ignores_what_it_sees(tmp_path):
+    """A policy whose actor head ignores its input (zero weights, a bias) has one
+    deterministic command, with no spread; the tiny trained one varies it."""
+    from pathlib import Path
+
+    import numpy as np
+
+    from sda.checkpoint import load_checkpoint
+    from sda.eval.actions import action_statistics
+    tiny = Path(__file__).parent / "data" / "tiny_stage1" / "checkpoint.pt"
+    varied = action_statistics(tiny, episodes=2, steps=20, preset="easy")
+    assert (varied["spread"] > 0).all()
+    state = load_checkpoint(tiny)
+    for name in [k for k in state["model"] if k.startswith("actor_head.")]:
+        weights = state["model"][name]
+        state["model"][name] = torch.full_like(weights, 0.5) if name.endswith("bias") else torch.zeros_like(weights)
+    fixed = tmp_path / "fixed" / "checkpoints"
+    fixed.mkdir(parents=True)
+    torch.save(state, fixed / "ckpt_000000000064.pt")
+    stats = action_statistics(fixed.parent, episodes=2, steps=20, preset="easy")
+    np.testing.assert_allclose(stats["spread"], 0.0, atol=1e-6)
+    assert stats["mean"][0] == pytest.approx(stats["mean"][1], abs=1e-6)  # both dims: the same parameters
+    assert (stats["saturated"] == 0).all()
