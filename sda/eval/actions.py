@@ -56,8 +56,8 @@ def main(argv=None):
     parser.add_argument("--steps", type=int, default=600)
     parser.add_argument("--env", default="search", help="the task preset (conf/env/NAME.yaml)")
     args = parser.parse_args(argv)
-    print("| run | mean linear | mean angular | spread linear | spread angular | saturated linear | saturated angular |")
-    print("|---|---|---|---|---|---|---|")
+    print("| run | mean linear | mean angular | spread linear | spread angular | saturated linear "
+          "| saturated angular |\n|---|---|---|---|---|---|---|")
     for run in args.runs:
         s = action_statistics(run, args.episodes, args.steps, args.env)
         print(f"| {run} | " + " | ".join(f"{v:.3f}" for v in (*s["mean"], *s["spread"], *s["saturated"])) + " |")
