@@ -1,8 +1,7 @@
-"""The console commands ``sda-train`` and ``sda-eval`` (and ``train.py`` / ``evaluate.py``).
-
-``--help`` answers from the config files alone, in a fraction of a second: the full
-command imports torch, TorchRL and MuJoCo (several seconds on a laptop) before Hydra
-prints the same text. Everything else goes to ``sda.train.cli`` / ``sda.eval.cli``.
+"""``--help`` of ``sda-train`` and ``sda-eval`` from the config files alone, in a fraction of
+a second: the full commands import torch, TorchRL and MuJoCo (several seconds on a laptop)
+before Hydra prints the same text. The entry points (``sda.train.__main__``,
+``sda.eval.__main__``) ask here first, then import their command.
 """
 
 from __future__ import annotations
@@ -14,18 +13,6 @@ from omegaconf import OmegaConf
 from sda.resources import config_dirs
 
 HELP_FLAGS = ("--help", "-h")
-
-
-def train() -> None:
-    if not print_help("config"):
-        from sda.train.cli import main
-        main()
-
-
-def evaluate() -> None:
-    if not print_help("evaluate"):
-        from sda.eval.cli import main
-        main()
 
 
 def print_help(config_name: str, argv: list[str] | None = None) -> bool:
