@@ -62,7 +62,11 @@ class PPOConfig(CheckedConfig):
     gamma: float = 0.99  # discount per 0.04 s step
     lmbda: float = 0.95  # GAE lambda
     clip_epsilon: float = 0.2  # PPO ratio clip
-    entropy_coef: float = 0.01  # entropy bonus weight
+    # entropy bonus weight. Habitat's 1e-4: with a TanhNormal the squashed action's entropy is
+    # largest at a location of 0, so 0.01 (what the study's runs used; their sweeps pin it) pulls
+    # the command towards standing still, and the Baseline's continuation to 10.24M collapsed
+    # there (S 0.54 -> 0.09; with 1e-4 0.53: docs/results.md, "Why the Baseline collapses")
+    entropy_coef: float = 1e-4
     critic_coef: float = 0.5  # value loss weight
     normalize_advantage: bool = True  # per minibatch (Habitat's PPO does not)
     clip_value: float = 0.0  # > 0: PPO's clipped value loss at this radius (Habitat: 0.2); 0: plain L2

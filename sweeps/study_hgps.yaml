@@ -9,6 +9,7 @@ snapshot_every: 1024000
 # The batch shape and CNN the study trained with (the defaults before they became
 # 64 sub-envs x 32 steps and 4/8 channels): its runs resume and feed stage 2 unchanged.
 algo:
+  entropy_coef: 0.01  # what these runs trained with (the default became Habitat's 1e-4 after)
   num_envs: 32
   rollout_steps: 64
 model:

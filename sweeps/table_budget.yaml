@@ -14,6 +14,7 @@ total_frames: 5120000
 checkpoint_every: 204800
 snapshot_every: 1024000
 algo:
+  entropy_coef: 0.01  # what these runs trained with (the default became Habitat's 1e-4 after)
   num_envs: 32
   rollout_steps: 64
 model:

@@ -10,6 +10,7 @@ init_from: results/study/baseline_seed${seed}
 total_frames: 1024000
 checkpoint_every: 102400
 algo:
+  entropy_coef: 0.01  # what these runs trained with (the default became Habitat's 1e-4 after)
   num_envs: 32
   rollout_steps: 64
 model:

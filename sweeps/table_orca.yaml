@@ -13,6 +13,7 @@ env:
   human_avoidance: orca
   waypoint_radius: 0.2
 algo:
+  entropy_coef: 0.01  # what these runs trained with (the default became Habitat's 1e-4 after)
   num_envs: 32
   rollout_steps: 64
 model:

@@ -15,6 +15,7 @@ snapshot_every: 1024000
 env:
   num_scenes: 20
 algo:
+  entropy_coef: 0.01  # what these runs trained with (the default became Habitat's 1e-4 after)
   num_envs: 32
   rollout_steps: 64
 model:

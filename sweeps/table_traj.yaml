@@ -11,6 +11,7 @@
 total_frames: 1024000
 checkpoint_every: 102400
 algo:
+  entropy_coef: 0.01  # what these runs trained with (the default became Habitat's 1e-4 after)
   num_envs: 32
   rollout_steps: 64
 model:

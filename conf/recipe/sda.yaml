@@ -1,2 +1,5 @@
 # @package _global_
-# The project's recipe: the task, reward, PPO and network as the other groups set them.
+# The study's recipe: the task, reward, PPO and network as the other groups set them, with
+# the entropy bonus the study trained with.
+algo:
+  entropy_coef: 0.01  # the study's (the default is Habitat's 1e-4 since the screening)

@@ -1,0 +1,9 @@
+- +sweep=table_budget
+- env=search
+- +exp=baseline
+- seed=0
+- algo.entropy_coef=1e-4
+- eval_every=1024000
+- eval_episodes=32
+- resume=auto
+- threads=1
