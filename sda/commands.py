@@ -6,6 +6,7 @@ before Hydra prints the same text. The entry points (``sda.train.__main__``,
 
 from __future__ import annotations
 
+import importlib
 import sys
 
 from omegaconf import OmegaConf
@@ -13,6 +14,13 @@ from omegaconf import OmegaConf
 from sda.resources import config_dirs
 
 HELP_FLAGS = ("--help", "-h")
+
+
+def run_command(config_name: str, module: str) -> None:
+    """Answer ``--help`` for ``config_name``, else run ``module``'s ``main`` (imported only
+    then, by name: this module imports nothing of training or evaluation)."""
+    if not print_help(config_name):
+        importlib.import_module(module).main()
 
 
 def print_help(config_name: str, argv: list[str] | None = None) -> bool:

@@ -3,3 +3,5 @@
 # whatever task env= chose, with the project's PPO and network.
 defaults:
   - override /env/reward: habitat
+algo:
+  entropy_coef: 0.01  # the project's PPO as the screening trained it (the default is Habitat's 1e-4 since)

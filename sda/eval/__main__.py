@@ -1,13 +1,11 @@
-"""``sda-eval`` and ``python -m sda.eval``: the evaluation command (``sda.eval.cli``), whose
+"""``sda-eval`` and ``python -m sda.eval``: the evaluation command (``sda.eval.cli``); its
 ``--help`` is answered without importing it (``sda.commands``)."""
 
-from sda.commands import print_help
+from sda.commands import run_command
 
 
 def main() -> None:
-    if not print_help("evaluate"):
-        from sda.eval.cli import main as run
-        run()
+    run_command("evaluate", "sda.eval.cli")
 
 
 if __name__ == "__main__":

@@ -1,13 +1,11 @@
-"""``sda-train`` and ``python -m sda.train``: the training command (``sda.train.cli``), whose
+"""``sda-train`` and ``python -m sda.train``: the training command (``sda.train.cli``); its
 ``--help`` is answered without importing it (``sda.commands``)."""
 
-from sda.commands import print_help
+from sda.commands import run_command
 
 
 def main() -> None:
-    if not print_help("config"):
-        from sda.train.cli import main as run
-        run()
+    run_command("config", "sda.train.cli")
 
 
 if __name__ == "__main__":

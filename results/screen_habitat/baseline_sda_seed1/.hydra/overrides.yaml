@@ -1,0 +1,6 @@
+- seed=1
+- +exp=baseline
+- +recipe=sda
+- +sweep=screen_habitat
+- resume=auto
+- threads=1

@@ -1,8 +1,0 @@
-- agent=stage1
-- checkpoints=[/work/runs/screen_habitat/baseline_sda_seed0]
-- +env=search
-- env.split=test
-- episodes=100
-- num_envs=10
-- progress=false
-- threads=1
