@@ -1,0 +1,6 @@
+- seed=1
+- +exp=baseline
+- +recipe=habitat
+- +sweep=screen_habitat
+- resume=auto
+- threads=1
