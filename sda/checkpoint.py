@@ -303,9 +303,8 @@ def claim_run_dir(folder, resume: bool, what: str = "training run"):
                 found = "training run" if any(p.suffix == ".pt" for p in existing) else "evaluation"
                 hint = CONTINUE_HINT[found] if found == what else \
                     f"{VERB[what]} into another directory (hydra.run.dir=...); the {found} there is kept"
-                raise FileExistsError(f"{folder} already holds the outputs of {'an' if found[0] in 'aeiou' else 'a'} "
-                                      f"{found} ({', '.join(str(p.relative_to(folder)) for p in existing[:3])}); "
-                                      f"{hint}")
+                raise FileExistsError(f"{folder} already holds the outputs of {with_article(found)} "
+                                      f"({', '.join(str(p.relative_to(folder)) for p in existing[:3])}); {hint}")
             set_aside_stale_logs(folder)
         try:
             yield folder
@@ -359,10 +358,9 @@ def load_checkpoint(path) -> dict:
     return state
 
 
-def a_type(value) -> str:
-    """'a str', 'an int': the type of ``value`` for a message."""
-    name = type(value).__name__
-    return f"{'an' if name[0] in 'aeiou' else 'a'} {name}"
+def with_article(noun: str) -> str:
+    """'a str', 'an int', 'an evaluation': ``noun`` with its indefinite article, for a message."""
+    return f"{'an' if noun[0] in 'aeiou' else 'a'} {noun}"
 
 
 def check_structure(state: dict, path) -> None:
@@ -371,12 +369,14 @@ def check_structure(state: dict, path) -> None:
     otherwise fail far from its cause (a NaN weight as NaN actions many steps later)."""
     config, frames = state["config"], state["frames"]
     if not isinstance(config, dict):
-        raise ValueError(f"checkpoint {path} has a malformed config: it is {a_type(config)}, "
-                         "not a mapping of config sections (was it written by train.py?)")
+        raise ValueError(f"checkpoint {path} has a malformed config: it is "
+                         f"{with_article(type(config).__name__)}, not a mapping of config sections "
+                         "(was it written by train.py?)")
     for section, values in config.items():
         if section in {*LEGACY_DEFAULTS, *STRUCTURAL} and not isinstance(values, dict):
             raise ValueError(f"checkpoint {path} has a malformed config: its {section!r} section is "
-                             f"{a_type(values)}, not a mapping of settings (was it written by train.py?)")
+                             f"{with_article(type(values).__name__)}, not a mapping of settings "
+                             "(was it written by train.py?)")
     if not isinstance(frames, int) or isinstance(frames, bool) or frames < 0:
         raise ValueError(f"checkpoint {path} has a malformed frame count {frames!r}: not a whole number >= 0")
     for entry in ("model", "adapter"):

@@ -23,9 +23,9 @@ def run_command(config_name: str, module: str) -> None:
         importlib.import_module(module).main()
 
 
-def print_help(config_name: str, argv: list[str] | None = None) -> bool:
-    """Print the command's help and return True when ``argv`` asks only for it."""
-    args = sys.argv[1:] if argv is None else argv
+def print_help(config_name: str) -> bool:
+    """Print the command's help and return True when the command line asks only for it."""
+    args = sys.argv[1:]
     if not args or args[0] not in HELP_FLAGS or len(args) > 1:
         return False
     print(help_text(config_name))

@@ -55,9 +55,14 @@ class ZooEntry:
     settings: tuple[str, ...] = ()  # evaluate.py overrides its committed evaluation used (ORCA humanoids)
     evaluated: str = ""  # the snapshot its committed evaluation loaded (same weights as the run's final file)
 
-    def run(self, seed: int) -> Path:
+    def digest(self, seed: int) -> str:
+        """The sha256 of this seed's finished checkpoint; a seed the zoo lacks is refused."""
         if seed not in self.sha256:
             raise ValueError(f"seed={seed} is not in the zoo for this policy; its seeds are {sorted(self.sha256)}")
+        return self.sha256[seed]
+
+    def run(self, seed: int) -> Path:
+        self.digest(seed)
         return ROOT / self.runs / f"{self.prefix}_seed{seed}"
 
     def metrics(self, seed: int) -> dict:
@@ -247,19 +252,22 @@ def bundle_name(name: str, seed: int) -> str:
 def checkpoint(name: str, seed: int = 0) -> Path:
     """The verified checkpoint file of a zoo policy's seed: a checkout's run under
     ``results/``, else the download cache's copy (``python -m sda.zoo fetch``)."""
-    item = entry(name)
-    run = item.run(seed)
-    cached = zoo_dir() / bundle_name(name, seed)
-    if run.is_dir():
-        path = resolve_checkpoint(run)
-    elif cached.is_file():
-        path = cached
-    else:
-        raise FileNotFoundError(f"{name} seed {seed} is neither in a checkout ({run}) nor in the download cache "
-                                f"({cached}): `python -m sda.zoo fetch {name} --seed {seed}` downloads it "
+    where = weights_location(name, seed)
+    if where is None:
+        raise FileNotFoundError(f"{name} seed {seed} is neither in a checkout ({entry(name).run(seed)}) nor in the "
+                                f"download cache ({zoo_dir() / bundle_name(name, seed)}): "
+                                f"`python -m sda.zoo fetch {name} --seed {seed}` downloads it "
                                 "(`python -m sda.zoo list` says where weights are looked for)")
-    check_digest(path, item.sha256[seed])
+    path = resolve_checkpoint(where) if where.is_dir() else where
+    check_digest(path, entry(name).digest(seed))
     return path
+
+
+def weights_location(name: str, seed: int) -> Path | None:
+    """Where this installation has a policy's seed, unverified: its run directory in a
+    checkout, else the download cache's file; None when neither is here."""
+    run, cached = entry(name).run(seed), zoo_dir() / bundle_name(name, seed)
+    return run if run.is_dir() else cached if cached.is_file() else None
 
 
 def check_digest(path: Path, expected: str) -> None:
@@ -272,10 +280,7 @@ def fetch(name: str, seed: int = 0, base_url: str | None = None) -> Path:
     """Download a policy's seed from a release bundle (``base_url``/NAME_seedN.pt, the
     base from ``$SDA_ZOO_URL`` when not given) into the cache, and return it. The file is
     written under a temporary name and kept only if its sha256 is the registry's."""
-    item = entry(name)
-    expected = item.sha256.get(seed)
-    if expected is None:
-        raise ValueError(f"seed={seed} is not in the zoo for {name}; its seeds are {sorted(item.sha256)}")
+    expected = entry(name).digest(seed)
     base = base_url or os.environ.get("SDA_ZOO_URL", "")
     if not base:
         raise ValueError("no release to download from: give the base URL of a zoo bundle (--url, or $SDA_ZOO_URL); "
@@ -351,9 +356,8 @@ def locations() -> str:
              "", "| name | seed | agent | row | weights |", "|---|---|---|---|---|"]
     for name, item in registry().items():
         for seed in sorted(item.sha256):
-            run, cached = item.run(seed), zoo_dir() / bundle_name(name, seed)
-            where = run if run.is_dir() else cached if cached.is_file() else "not here"
-            lines.append(f"| `{name}` | {seed} | {item.agent} | {item.row} | {where} |")
+            where = weights_location(name, seed)
+            lines.append(f"| `{name}` | {seed} | {item.agent} | {item.row} | {where or 'not here'} |")
     return "\n".join(lines) + "\n"
 
 

@@ -266,15 +266,20 @@ def test_vector_env_truncates_at_max_episode_steps_like_time_limit():
     assert "episode_metrics" not in info["final_info"]  # cut by the limit, as TimeLimit: the task did not end it
 
 
+def load_example(name: str):
+    """``examples/NAME.py`` as a module (the examples are scripts, not a package)."""
+    import importlib.util
+    from pathlib import Path
+    spec = importlib.util.spec_from_file_location(name, Path(__file__).resolve().parents[1] / "examples" / f"{name}.py")
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    return example
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("mode", ["vector_entry_point", "sync"])
 def test_a_cleanrl_style_ppo_loop_trains_on_the_vector_env_unchanged(mode):
-    import importlib.util
-    from pathlib import Path
-    path = Path(__file__).resolve().parents[1] / "examples" / "cleanrl_ppo.py"
-    spec = importlib.util.spec_from_file_location("cleanrl_ppo", path)
-    example = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(example)
+    example = load_example("cleanrl_ppo")
     result = example.train(example.parse_args(["--vectorization", mode, "--total-timesteps", "2048",
                                                "--num-envs", "8", "--num-steps", "32", "--max-steps", "64",
                                                "--env-id", "sda/SocialNavEasy-v0"]))
@@ -300,12 +305,7 @@ def test_make_torchrl_env_takes_the_task_preset_by_name():
 def test_sb3_recurrent_ppo_trains_on_the_sb3_vec_env_unchanged():
     """sb3-contrib's RecurrentPPO with its own MultiInputLstmPolicy, on what a deployed
     policy sees (depth in [0, 1] and the detector's boxes), through examples/sb3_recurrent_ppo.py."""
-    import importlib.util
-    from pathlib import Path
-    path = Path(__file__).resolve().parents[1] / "examples" / "sb3_recurrent_ppo.py"
-    spec = importlib.util.spec_from_file_location("sb3_recurrent_ppo", path)
-    example = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(example)
+    example = load_example("sb3_recurrent_ppo")
     result = example.train(example.parse_args(["--total-timesteps", "2048", "--n-envs", "8", "--n-steps", "64",
                                                "--n-epochs", "1", "--batch-size", "512", "--max-steps", "64",
                                                "--env-id", "sda/SocialNavEasy-v0"]))

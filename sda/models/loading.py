@@ -81,13 +81,13 @@ def _stage2(agent: Agent, model: ModelConfig, state: dict, hold_every, file):
 def saved_section(build, saved: dict, section: str, file):
     """``build(**settings)`` of one config section of a checkpoint (a config dataclass, or
     ``make_config`` for the env), with an error that says what is wrong with the file: a
-    section that is missing or not a mapping (not written by train.py), or settings this
-    version does not know (written by a newer version of SDA)."""
-    values = saved.get(section) if isinstance(saved, dict) else None
-    if not isinstance(values, dict):
-        found = "missing" if values is None else f"a {type(values).__name__}"
-        raise ValueError(f"checkpoint {file} has a malformed config: its {section!r} section is {found}, not a "
-                         "mapping of settings (was it written by train.py?)")
+    section that is missing (not written by train.py; ``load_checkpoint`` refused one that
+    is not a mapping), settings this version does not know (written by a newer version of
+    SDA), or a setting its config class refuses."""
+    values = saved.get(section)
+    if values is None:
+        raise ValueError(f"checkpoint {file} has a malformed config: its {section!r} section is missing "
+                         "(was it written by train.py?)")
     known = {f.name for f in dataclasses.fields(SimConfig if build is make_config else build)}
     unknown = sorted(set(values) - known)
     if unknown:
