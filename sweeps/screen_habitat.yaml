@@ -14,6 +14,8 @@ total_frames: 2048000
 checkpoint_every: 204800
 eval_every: 409600
 eval_episodes: 32
+algo:
+  reward_scale: 0.1  # the scale the screening trained with (algo=habitat's is Habitat's 1.0 since)
 logger:
   backends: [csv]
   progress: false
