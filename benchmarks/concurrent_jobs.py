@@ -21,26 +21,27 @@ import argparse
 import json
 import os
 import subprocess
-import sys
 import tempfile
 import time
 from pathlib import Path
+
+from sda.commands import eval_command, train_command
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def training(out: Path, frames: int) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, str(ROOT / "train.py"), "+exp=traj20", "logger=csv",
-                             "logger.progress=false", f"total_frames={frames}", f"checkpoint_every={frames}",
-                             f"hydra.run.dir={out}"], cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return subprocess.Popen(train_command("+exp=traj20", "logger=csv", "logger.progress=false",
+                                           f"total_frames={frames}", f"checkpoint_every={frames}",
+                                           f"hydra.run.dir={out}"),
+                            cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
 def evaluation(out: Path, episodes: int, threads: int) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, str(ROOT / "evaluate.py"), "agent=stage1",
-                             f"checkpoints=[{ROOT / 'results' / 'traj20_long'}]", f"episodes={episodes}",
-                             f"num_envs={episodes}", "progress=false", f"threads={threads}",
-                             f"hydra.run.dir={out}"], cwd=ROOT, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL)
+    return subprocess.Popen(eval_command("agent=stage1", f"checkpoints=[{ROOT / 'results' / 'traj20_long'}]",
+                                          f"episodes={episodes}", f"num_envs={episodes}", "progress=false",
+                                          f"threads={threads}", f"hydra.run.dir={out}"),
+                            cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
 def wall_fps(frames: int, *procs) -> list[float]:

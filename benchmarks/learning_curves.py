@@ -33,15 +33,15 @@ from __future__ import annotations
 import argparse
 import statistics
 import subprocess
-import sys
 import tempfile
 from pathlib import Path
 
 from matplotlib.figure import Figure
-from scipy import stats
 
+from sda import commands
 from sda.eval.compute import evaluations_in_time, training_seconds
 from sda.eval.plots import read_curve
+from sda.eval.tables import welch
 
 ROOT = Path(__file__).resolve().parents[1]
 CURVES = {"return": "episode/return", "F": "episode/F", "explained variance": "train/explained_variance"}
@@ -115,9 +115,8 @@ def welch_line(label: str, values: dict[str, list[float]], reference: str) -> st
     for variant, per_seed in values.items():
         part = f"{variant} {statistics.fmean(per_seed):.3f} (seeds {' '.join(f'{v:.3g}' for v in per_seed)})"
         if variant != reference and len(per_seed) > 1:
-            test = stats.ttest_ind(per_seed, values[reference], equal_var=False)
             part += f", vs {reference} {statistics.fmean(per_seed) - statistics.fmean(values[reference]):+.3f}" \
-                    f" (Welch p {test.pvalue:.2f})"
+                    f" (Welch p {welch(per_seed, values[reference])[1]:.2f})"
         parts.append(part)
     return f"{label}: " + "; ".join(parts)
 
@@ -142,9 +141,9 @@ def train_command(variant: str, seed: int, frames: int, exp: str, run_dir: Path,
     """One run; ``resume=auto`` so that the benchmark started again on the same ``--out``
     continues an unfinished run and leaves a finished one as it is."""
     quarter = frames // QUARTERS
-    return [sys.executable, "train.py", f"+exp={exp}", "logger=csv", "logger.progress=false", f"seed={seed}",
-            f"total_frames={frames}", f"checkpoint_every={quarter}", *VARIANTS[variant],
-            f"threads={threads}", f"hydra.run.dir={run_dir}", "resume=auto", *overrides]
+    return commands.train_command(f"+exp={exp}", "logger=csv", "logger.progress=false", f"seed={seed}",
+                         f"total_frames={frames}", f"checkpoint_every={quarter}", *VARIANTS[variant],
+                         f"threads={threads}", f"hydra.run.dir={run_dir}", "resume=auto", *overrides)
 
 
 def train_side_by_side(commands: list[list[str]], jobs: int):
@@ -221,9 +220,8 @@ def main():
     for variant in variants:
         line = f"last-quarter {judged}, {variant}: seeds {' '.join(f'{v:.4g}' for v in last[variant])}"
         if variant != reference and len(seeds) > 1:
-            test = stats.ttest_ind(last[variant], last[reference], equal_var=False)
             line += f"; vs {reference}: {statistics.fmean(last[variant]) - statistics.fmean(last[reference]):+.4g}" \
-                    f" (Welch p {test.pvalue:.2f})"
+                    f" (Welch p {welch(last[variant], last[reference])[1]:.2f})"
         print(line)
     print(f"+exp={args.exp} {' '.join(overrides)}, {args.frames} frames per run, seeds {seeds}")
 

@@ -1,24 +1,27 @@
 """Where one stage-1 batch goes: collection (simulator, policy inference, the env and
-transform plumbing around them) and the PPO update (advantages, the trunk's forward,
+transform plumbing around them) and the PPO update (advantages, the trunk's forward and
 the loss, backward, the optimiser), in milliseconds per batch of ``+exp=traj20``.
 
     python benchmarks/profile_batch.py [--batches 4] [--threads 2] [overrides ...]
     python benchmarks/profile_batch.py model.cnn_channels=4 algo.num_envs=64
 
 Builds the trainer and its sync collector as ``train.py`` does, plays one batch to warm
-up, then times ``--batches`` batches with wrappers around the parts (no profiler
-overhead on the hot paths). Prints the CPU model, ``torch.backends.cpu.get_cpu_capability()``
-and the precision ``model.cnn_precision`` chose. Run it on an idle machine. The last
-line is one JSON object of milliseconds per batch.
+up, then trains ``--batches`` batches (one checkpoint segment, the trainer's own loop) and
+reads the phase times the trainer itself logs
+with every batch (``time/*_ms``: ``sda.train.timing``), as every training run does.
+Prints the CPU model, ``torch.backends.cpu.get_cpu_capability()`` and the precision
+``model.cnn_precision`` chose. Run it on an idle machine. The last line is one JSON
+object of milliseconds per batch.
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
+import dataclasses
 import json
+import statistics
 import tempfile
-import time
-from collections import defaultdict
 from pathlib import Path
 
 import torch
@@ -26,39 +29,26 @@ from hydra import compose, initialize_config_dir
 
 from sda.config import apply_threads, register_configs, train_config
 from sda.models.encoders import compute_dtype
-from sda.sim.simulator import SocialNavSim
-from sda.train import stage1
 from sda.train.logs import RunLogger, machine_description
 from sda.train.stage1 import Stage1Trainer
 
 ROOT = Path(__file__).resolve().parents[1]
-SPENT: dict[str, float] = defaultdict(float)
+# the trainer's logged phase (time/NAME_ms) -> how this table names it
+PHASES = {"simulate": "collect: simulator (step and reset)", "infer": "collect: policy inference",
+          "plumbing": "collect: env, transforms, TensorDict", "collect": "collect (total)",
+          "update_advantages": "train: next values + GAE", "update_loss": "train: trunk forward + loss",
+          "update_backward": "train: backward", "update_optimiser": "train: clip + optimiser step",
+          "update": "train (total)"}
 
 
-def timing(name: str, function):
-    """``function``, adding its wall time to ``SPENT[name]`` on every call."""
-    def timed(*args, **kwargs):
-        start = time.perf_counter()
-        try:
-            return function(*args, **kwargs)
-        finally:
-            SPENT[name] += time.perf_counter() - start
-    return timed
-
-
-def instrument(trainer: Stage1Trainer) -> None:
-    """Wrap the parts a batch is made of (this process only: a sync collector)."""
-    SocialNavSim.step = timing("collect: simulator step", SocialNavSim.step)
-    SocialNavSim.reset = timing("collect: simulator reset", SocialNavSim.reset)
-    trainer.policy.forward = timing("collect: policy inference", trainer.policy.forward)
-    stage1.next_values = timing("train: next values + GAE", stage1.next_values)
-    trainer.gae.forward = timing("train: next values + GAE", trainer.gae.forward)
-    trainer.minibatch_loss = timing("train: trunk forward + loss", trainer.minibatch_loss)
-    backward = torch.Tensor.backward
-    torch.Tensor.backward = timing("train: backward", backward)
-    trainer.optim.step = timing("train: clip + optimiser step", trainer.optim.step)
-    clip = torch.nn.utils.clip_grad_norm_
-    stage1.torch.nn.utils.clip_grad_norm_ = timing("train: clip + optimiser step", clip)
+def logged_means(scalars: Path, skip: int) -> dict[str, float]:
+    """The mean of each ``time/NAME_ms`` the trainer logged, after its first ``skip`` batches."""
+    means = {}
+    for name in PHASES:
+        with open(scalars / "time" / f"{name}_ms.csv") as f:
+            values = [float(row[1]) for row in csv.reader(f)][skip:]
+        means[PHASES[name]] = statistics.fmean(values)
+    return means
 
 
 def main():
@@ -69,34 +59,18 @@ def main():
     args = parser.parse_args()
     register_configs()
     with initialize_config_dir(str(ROOT / "conf"), version_base=None):
-        node = compose("config", ["+exp=traj20", "logger=csv", "logger.progress=false", *args.overrides])
+        node = compose("config", ["+exp=traj20", "logger=csv", "logger.progress=false", "eval_every=0",
+                                  *args.overrides])
     cfg = train_config(node)
+    frames = (1 + args.batches) * cfg.frames_per_batch  # the first batch: warm-up, first-call costs
+    cfg = dataclasses.replace(cfg, total_frames=frames, checkpoint_every=frames)
     threads = apply_threads(args.threads or cfg.threads)
     with tempfile.TemporaryDirectory() as tmp:
-        trainer = Stage1Trainer(cfg, Path(tmp), RunLogger(Path(tmp), "profile", ["csv"], progress=False))
-        collector = trainer.make_collector()
-        batches = iter(collector)
-        trainer.start_segment(collector)
-        bar = type("NoBar", (), {"update": lambda *a: None, "set_postfix": lambda *a, **k: None})()
-        trainer.train_batch(next(batches), bar, 0.0)  # warm-up: first-call costs
-        instrument(trainer)
-        total_collect = total_train = 0.0
-        for _ in range(args.batches):
-            start = time.perf_counter()
-            data = next(batches)
-            middle = time.perf_counter()
-            trainer.train_batch(data, bar, middle - start)
-            collector.update_policy_weights_()
-            total_collect += middle - start
-            total_train += time.perf_counter() - middle
-        collector.shutdown()
-    per = {name: 1000 * seconds / args.batches for name, seconds in SPENT.items()}
-    per["collect: env, transforms, TensorDict"] = 1000 * total_collect / args.batches - sum(
-        v for k, v in per.items() if k.startswith("collect:"))
-    per["train: buffer, logging, rest"] = 1000 * total_train / args.batches - sum(
+        logger = RunLogger(Path(tmp), "profile", ["csv"], progress=False)
+        Stage1Trainer(cfg, Path(tmp), logger).train()  # one segment, one checkpoint at its end
+        per = logged_means(logger.scalars_dir, skip=1)
+    per["train: buffer, logging, rest"] = per["train (total)"] - sum(
         v for k, v in per.items() if k.startswith("train:"))
-    per["collect (total)"] = 1000 * total_collect / args.batches
-    per["train (total)"] = 1000 * total_train / args.batches
     dtype = compute_dtype(cfg.model.cnn_precision, torch.device(cfg.device))
     print(f"{machine_description(cfg.device)}; capability {torch.backends.cpu.get_cpu_capability()}; "
           f"{threads} threads; model.cnn_precision={cfg.model.cnn_precision} -> {dtype or torch.float32}")
@@ -104,7 +78,7 @@ def main():
           f"{args.batches} batches timed")
     for name in sorted(per, key=lambda k: (k.split(":")[0].split(" ")[0], "(total)" in k, -per[k])):
         print(f"  {name:40s} {per[name]:8.1f} ms")
-    frames_per_s = cfg.frames_per_batch / (total_collect + total_train) * args.batches
+    frames_per_s = cfg.frames_per_batch / (per["collect (total)"] + per["train (total)"]) * 1000
     print(f"in the loop: {frames_per_s:.0f} frames/s")
     print(json.dumps({k: round(v, 1) for k, v in per.items()} | {"frames_per_s": round(frames_per_s)}))
 

@@ -37,7 +37,6 @@ import argparse
 import json
 import os
 import subprocess
-import sys
 import tempfile
 import time
 from pathlib import Path
@@ -45,14 +44,15 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from sda.commands import train_command
 from sda.eval.plots import read_curve
 from sda.models.encoders import compute_dtype
 from sda.train.logs import machine_description
 
 ROOT = Path(__file__).resolve().parents[1]
 CORES = os.cpu_count() or 1
-TRAIN = [sys.executable, "train.py"]
-TORCHRUN = [sys.executable, "-m", "torch.distributed.run", "--standalone", "--nproc_per_node=2", "train.py"]
+TRAIN = train_command()
+TORCHRUN = train_command(processes=2)
 HALF = max(CORES // 2, 1)
 # name -> (launcher, overrides): every row trains +exp=traj20 for the same frames
 ROWS = {

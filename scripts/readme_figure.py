@@ -16,9 +16,8 @@ from pathlib import Path
 from hydra import compose, initialize_config_dir
 
 from sda.config import eval_config, register_configs
-from sda.envs.recording import record_policy_episode
+from sda.envs.recording import record_policy_episode, write_strip
 from sda.eval.agents import AGENTS
-from sda.eval.video import write_strip
 from sda.resources import config_dirs
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -431,7 +431,7 @@ def newest_frames(run_dir) -> int:
 
 def finalize(run_dir) -> Path:
     """Keep only the newest checkpoint of a finished run, without its optimiser state
-    (about a third of the file): what ``results/`` keeps. Evaluation and stage 2 load it
+    (about a third of the file): what a finished run keeps for good. Evaluation and stage 2 load it
     as before; ``resume=true`` on it is a no-op at the same budget, and an error that
     points to ``init_from`` at a larger one."""
     checkpoints = Checkpoints(Path(run_dir) / "checkpoints", keep=1)

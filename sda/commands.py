@@ -1,7 +1,8 @@
-"""``--help`` of ``sda-train`` and ``sda-eval`` from the config files alone, in a fraction of
-a second: the full commands import torch, TorchRL and MuJoCo (several seconds on a laptop)
-before Hydra prints the same text. The entry points (``sda.train.__main__``,
-``sda.eval.__main__``) ask here first, then import their command.
+"""The command lines of ``sda-train`` and ``sda-eval``: ``--help`` from the config files
+alone, in a fraction of a second (the full commands import torch, TorchRL and MuJoCo,
+several seconds on a laptop, before Hydra prints the same text; the entry points
+``sda.train.__main__`` and ``sda.eval.__main__`` ask here first), and the one way to
+start either as a subprocess (``train_command``, ``eval_command``: the benchmarks).
 """
 
 from __future__ import annotations
@@ -14,6 +15,20 @@ from omegaconf import OmegaConf
 from sda.resources import config_dirs
 
 HELP_FLAGS = ("--help", "-h")
+
+
+def train_command(*overrides: str, processes: int = 1) -> list[str]:
+    """One training run with this interpreter; ``processes`` > 1: that many DD-PPO ranks
+    on this machine under torchrun (``torch.distributed.run --standalone``)."""
+    if processes > 1:
+        return [sys.executable, "-m", "torch.distributed.run", "--standalone", f"--nproc_per_node={processes}",
+                "-m", "sda.train", *overrides]
+    return [sys.executable, "-m", "sda.train", *overrides]
+
+
+def eval_command(*overrides: str) -> list[str]:
+    """One evaluation with this interpreter."""
+    return [sys.executable, "-m", "sda.eval", *overrides]
 
 
 def run_command(config_name: str, module: str) -> None:

@@ -31,7 +31,7 @@ from sda.transforms.stack import TransformsConfig
 
 log = logging.getLogger(__name__)
 
-# algo.collector; the classes: sda.train.segments.COLLECTORS
+# algo.collector; the classes: sda.train.collectors.COLLECTORS
 COLLECTOR_NAMES = ("sync", "multi_sync", "overlapped", "distributed")
 LAUNCHERS = ("mp", "submitit", "submitit_delayed")  # algo.launcher: how collector=distributed starts its workers
 LOGGER_BACKENDS = ("csv", "wandb", "tensorboard")
@@ -151,8 +151,8 @@ class TrainConfig(CheckedConfig):
     stage1_checkpoint: str = ""  # stage 2: a stage-1 checkpoint file or run directory
     init_from: str = ""  # start from another run's weights (a checkpoint file or run dir): fine-tuning
     # with a new optimiser and frame count; stage 2 takes the stage-1 policy and the adapter from it
-    # env steps to train for, rounded up to whole batches: the study's budget (results/study,
-    # docs/results.md); +preset=quick trains 20,000 on the small default task
+    # env steps to train for, rounded up to whole batches: the study's budget (docs/results.md);
+    # +preset=quick trains 20,000 on the small default task
     total_frames: int = 5_120_000
     checkpoint_every: int = 204_800  # env steps between checkpoints (~4 min), rounded down to whole batches
     # env steps between held-out evaluations (deterministic, val-split episodes

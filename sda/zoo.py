@@ -1,242 +1,103 @@
-"""The model zoo: the committed trained policies of the study, by name.
+"""The model zoo: trained policies by name, from a registry file, verified by their sha256.
 
-    python -m sda.zoo list                                  # every policy, its seeds and metrics
+    python -m sda.zoo list [--where]                        # every policy and seed: its metrics (or weights)
     python -m sda.zoo eval sda_stage2_boxes --seed 1 --episodes 10
-    python -m sda.zoo fetch sda_stage2_boxes --seed 0 --url BASE   # into the cache, from a release bundle
-    python -m sda.zoo pack OUT                              # the release bundle, from a checkout
+    python -m sda.zoo fetch sda_stage2_boxes --seed 0 --url BASE   # registry and weights from a release bundle
+    python -m sda.zoo pack OUT                              # a release bundle from the registry's weights
 
     import sda.zoo
     agent = sda.zoo.load("sda_stage2_boxes", seed=1)        # a LoadedAgent (sda.models.loading)
     rows, summary = sda.zoo.evaluate("sda_stage2_boxes", seed=1, episodes=10)
+    print(sda.zoo.list())                                   # where the registry and the weights are
 
-Each entry names its row of the study's or a paper table's, the agent kind that plays it,
-its runs (under ``results/study/`` or ``results/tables/runs/``; one finished, weights-only
-checkpoint per training seed, with its sha256), the committed evaluation its metrics come from, and the sweep file and
-``+exp`` row that trained it (``sweeps/NAME.yaml``; every run is ``env=search`` with the
-study's pinned shape). The weights live in the repository's ``results/``; an installed
-package without them downloads a seed from a release bundle (``fetch``: one file per
-seed, ``NAME_seedN.pt``, at ``$SDA_ZOO_URL`` or ``--url``) into the cache
-(``$SDA_ZOO_DIR``, default ``~/.cache/sda/zoo``). Loading checks the file's sha256 first.
+The registry is a JSON file (``zoo.json``): for each policy its row, the agent kind that
+plays it, how it was trained, the evaluation settings it was scored with, and per training
+seed its checkpoint file (relative to the registry), sha256 and metrics. It is looked for
+at ``$SDA_ZOO_REGISTRY``, then ``zoo.json`` in the working directory (a checkout of the
+SDA repository has one at its root), then the download cache (``$SDA_ZOO_DIR``, default
+``~/.cache/sda/zoo``), where ``fetch`` puts a release bundle's ``registry.json`` and its
+``NAME_seedN.pt`` files. Loading checks a file's sha256 first. Nothing is read at import.
 """
 
 from __future__ import annotations
 
 import argparse
-import functools
 import hashlib
+import json
 import os
 import shutil
 import urllib.request
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
-from omegaconf import OmegaConf
-
 from sda.checkpoint import resolve_checkpoint
-from sda.eval.paper_tables import NOISE_FRAMES, STUDY_FRAMES, STUDY_STAGE2_FRAMES, TABLES, frames_needed
-from sda.eval.report import seed_means
 from sda.eval.runner import STUDY_PROTOCOL, evaluate_with
 from sda.models.loading import LoadedAgent, load_agent, trained_sensors
+from sda.sim.metrics import PAPER_METRICS
 
-ROOT = Path(__file__).resolve().parents[1]
-METRICS = ("S", "SPS", "F", "CR", "ES")
+REGISTRY_ENV, REGISTRY_FILE, BUNDLE_REGISTRY = "SDA_ZOO_REGISTRY", "zoo.json", "registry.json"
+
+
+@dataclass(frozen=True)
+class ZooSeed:
+    file: str  # the checkpoint, relative to the registry file's folder
+    sha256: str
+    metrics: dict = field(default_factory=dict)  # metric -> mean over the episodes it was scored on
 
 
 @dataclass(frozen=True)
 class ZooEntry:
-    row: str  # the row of the study or of a paper table it plays
+    row: str  # the row of a table it plays
     agent: str  # the trained agent kind that plays it (sda.eval.agents.AGENTS)
-    prefix: str  # its runs: RUNS/PREFIX_seedN
-    evaluation: str  # its committed evaluation folder, from the checkout
-    sweep: str  # the sweep file that trained it: sweeps/SWEEP.yaml
-    overrides: str  # its train.py row
-    sha256: dict  # training seed -> the sha256 of its finished checkpoint
-    runs: str = "results/study"  # where its run directories are, from the checkout
-    settings: tuple[str, ...] = ()  # evaluate.py overrides its committed evaluation used (ORCA humanoids)
-    evaluated: str = ""  # the snapshot its committed evaluation loaded (same weights as the run's final file)
+    seeds: dict  # training seed -> ZooSeed
+    trained_by: str = ""  # the command or sweep that trained it
+    settings: tuple[str, ...] = ()  # evaluate.py overrides its evaluation used (ORCA humanoids)
 
-    def digest(self, seed: int) -> str:
-        """The sha256 of this seed's finished checkpoint; a seed the zoo lacks is refused."""
-        if seed not in self.sha256:
-            raise ValueError(f"seed={seed} is not in the zoo for this policy; its seeds are {sorted(self.sha256)}")
-        return self.sha256[seed]
+    def seed(self, seed: int) -> ZooSeed:
+        """One training seed; a seed the zoo lacks is refused."""
+        if seed not in self.seeds:
+            raise ValueError(f"seed={seed} is not in the zoo for this policy; its seeds are {sorted(self.seeds)}")
+        return self.seeds[seed]
 
-    def run(self, seed: int) -> Path:
-        self.digest(seed)
-        return ROOT / self.runs / f"{self.prefix}_seed{seed}"
+    def to_json(self) -> dict:
+        return {"row": self.row, "agent": self.agent, "trained_by": self.trained_by, "settings": [*self.settings],
+                "seeds": {str(s): vars(z) for s, z in sorted(self.seeds.items())}}
 
-    def metrics(self, seed: int) -> dict:
-        """The metric means of this seed in the committed evaluation."""
-        return seed_means(ROOT / self.evaluation)[self.evaluated or str(self.run(seed).relative_to(ROOT))]
+    @classmethod
+    def from_json(cls, data: dict) -> ZooEntry:
+        return cls(data["row"], data["agent"], {int(s): ZooSeed(**z) for s, z in data["seeds"].items()},
+                   data.get("trained_by", ""), tuple(data.get("settings", ())))
 
 
-def table_run(row: str, table: str, label: str, sha256: str, frames: int = 0) -> ZooEntry:
-    """Seed 0 of a run trained for a paper table: the run, agent, evaluation and budget of
-    that table's row ``label`` (sda.eval.paper_tables.TABLES, where they are declared); its
-    sweep and ``+exp`` row as the run recorded them (``.hydra/overrides.yaml``). ``frames``:
-    the policy's whole training, where its run continued another (the budget table's)."""
-    found = next(r for r in TABLES[table].rows if r.label == label)
-    run = Path(found.run)
-    overrides = ROOT / run / ".hydra" / "overrides.yaml"  # a checkout's; an installed package has no runs
-    recorded = dict(item.split("=", 1) for item in OmegaConf.load(overrides)) if overrides.is_file() else {}
-    frames = frames or frames_needed(found, TABLES[table])
-    return ZooEntry(f"{row} ({frames:,} frames)", found.agent, run.name.removesuffix("_seed0"), found.evaluation,
-                    recorded.get("+sweep", "?"),
-                    " ".join(f"{k}={v}" for k, v in recorded.items() if k in ("+exp", "+noise")),
-                    {0: sha256}, runs=str(run.parent),
-                    settings=found.overrides, evaluated=found.checkpoint if found.snapshot else "")
+@dataclass(frozen=True)
+class Registry:
+    path: Path  # the registry file; checkpoint files are relative to its folder
+    entries: dict  # name -> ZooEntry
 
+    @classmethod
+    def read(cls, path: Path) -> Registry:
+        try:
+            data = json.loads(Path(path).read_text())
+            entries = {name: ZooEntry.from_json(item) for name, item in data["policies"].items()}
+        except (OSError, ValueError, KeyError, TypeError) as err:
+            raise ValueError(f"{path} is not a zoo registry ({type(err).__name__}: {err})") from None
+        return cls(Path(path), entries)
 
-NOISE_WORDS = {"depth": "depth noise", "bbox": "box noise", "actuators": "actuator noise",
-               "all": "all three noises"}
-# the noise table's policies -> what was fine-tuned, and the frames of training before it
-NOISE_TUNED = {"Baseline": ("Baseline", STUDY_FRAMES), "SDA S2": ("SDA S2's adapter", STUDY_STAGE2_FRAMES)}
+    def write(self, path: Path | None = None) -> Path:
+        path = Path(path or self.path)
+        doc = {"policies": {name: item.to_json() for name, item in self.entries.items()}}
+        path.write_text(json.dumps(doc, indent=1) + "\n")
+        return path
 
+    def entry(self, name: str) -> ZooEntry:
+        if name not in self.entries:
+            raise ValueError(f"{name!r} is not in the zoo; its policies are {sorted(self.entries)}")
+        return self.entries[name]
 
-def noise_run(policy: str, noise: str, sha256: str) -> ZooEntry:
-    """The noise table's ``policy`` row fine-tuned ``NOISE_FRAMES`` more with ``noise``: the Baseline's
-    policy (stage 1) or SDA's adapter (stage 2, its policy frozen)."""
-    tuned, before = NOISE_TUNED[policy]
-    return table_run(f"noise: {tuned} fine-tuned with {NOISE_WORDS[noise]}", "noise", f"{policy}, {noise}",
-                     sha256, frames=before + NOISE_FRAMES)
-
-
-@functools.cache
-def registry() -> dict[str, ZooEntry]:
-    """Every committed policy by name, built on first use (never at import: the paper
-    tables' entries read their runs' recorded overrides, which only a checkout has)."""
-    return {
-        "baseline": ZooEntry("Baseline", "stage1", "baseline", "results/study/eval_baseline",
-                          "study", "+exp=baseline",
-                          {
-                           0: "a1b2d706cd3c26561366719f0f24323d66c24c94b5b02b505302a470ee5a3077",
-                           1: "cd59de91801bdbf33ed52d2baae44024b748d4992fca1250f352c9c01aae2d30",
-                           2: "06b5ddbb9772ed1cdf1f4277033f97ce1d5eee20f7d40ce1944e0d5a4b483692",
-                          }),
-        "proximity": ZooEntry("Baseline+Proximity", "stage1", "proximity", "results/study/eval_proximity",
-                          "study", "+exp=proximity",
-                          {
-                           0: "e60cc4191882621e126d54ab4c91f8faf3b30cfc61d50217f76ba035e94960a4",
-                           1: "cfb32629a95ce4b54b700e5c6bfbfa1e1d3bde7d024dc2b63239a5f9c5cd3ce0",
-                           2: "b20b7c7e5bd1e2123d1db5293aa28088f6ac789e35a76d9287feeefd3d92b779",
-                          }),
-        "sda_stage1": ZooEntry("SDA S1 (GT traj)", "stage1", "traj20_robot", "results/study/eval_sda_stage1",
-                          "study", "+exp=traj20_robot",
-                          {
-                           0: "e698ea3be50c7deb4a390d1db677ef5433285a79f4f8fedbd104f09bc7f54bfe",
-                           1: "05e7c045374ed259db3d757f4ddaae773e8f2c3cf8676a01c596558654b12532",
-                           2: "2c406e2c10753f9acf8162051b0070e51c09020d52d5552ddf471eb6a4f16681",
-                          }),
-        "sda_stage2": ZooEntry("SDA S2", "stage2", "traj20_robot_stage2", "results/study/eval_sda_stage2",
-                          "study_stage2", "+exp=traj20_robot stage=2",
-                          {
-                           0: "b11508ddea1b7024a1e6cbd17ef45c9127189006779ee08148206cdab9376cc4",
-                           1: "6ccdd0455d6b0770a9e56cbe9b008dca7c8f7b9dad133fe8015492d1a10b618c",
-                           2: "807f14f4b6bc7bafc4f0d363caffd93367f756f3f7b158f228a2e3ea05c09485",
-                          }),
-        "sda_stage2_dagger": ZooEntry("SDA S2, DAgger mix + relative loss", "stage2", "traj20_robot_stage2_dagger",
-                          "results/study/eval_sda_stage2_dagger", "study_stage2_dagger", "+exp=traj20_robot stage=2",
-                          {
-                           0: "5ccbb24b3958c22bd31f4aa8782722fcf8f4ac8a0138d0c54edf2927f4efd140",
-                           1: "3929f25641fa0ff52dcb6d249c5fdabe1c8e4d90d4459a22d0bbd7a78a81ec06",
-                           2: "f8a6998c22a1eb19d0a5d1aa103ab5829c5e788ca1158e87ff8a9a8985e4bbff",
-                          }),
-        "sda_stage2_boxes": ZooEntry("SDA S2, DAgger mix + relative + boxes", "stage2", "traj20_robot_stage2_boxes",
-                          "results/study/eval_sda_stage2_boxes", "study_stage2_boxes", "+exp=traj20_robot stage=2",
-                          {
-                           0: "e2458e1d00aafa6678b30ebd0633cd18b73698a99d2e94d6b097f05ece0971aa",
-                           1: "005422d3d32e59103d3c5ec77cca89875b307275d7a574342a2bd9feebb0808d",
-                           2: "71b30172cda8a205402289e38efd59b4822df154ec61c4bcd45acdb8dfaf6477",
-                          }),
-        "sda_stage1_paper_frame": ZooEntry("SDA S1, paper frame", "stage1", "traj20",
-                          "results/study/eval_paper_frame_stage1", "study_paper_frame", "+exp=traj20",
-                          {
-                           0: "e8ae55d2f27b52f29c57dbb429d1c2e5f799bb54c6578219ac0a9927c5185a24",
-                          }),
-        "traj1_robot": table_run("trajectory length N = 1", "traj_length", "1",
-                                 "94f17017dccd254440606722be1ff51476fb8bf253f67440085dc02807cba83e"),
-        "traj5_robot": table_run("trajectory length N = 5", "traj_length", "5",
-                                 "4f03162964bdf6a88be2dda7035425729079145cee9618bb8d231c0dbb5cdaef"),
-        "traj50_robot": table_run("trajectory length N = 50", "traj_length", "50",
-                                  "f6aa4c128b29a930e5a036c3d8445259efe37f6cdcdbea0d4d50d314cc4820d8"),
-        "traj20_robot_stage2": table_run("trajectory length N = 20, stage 2", "traj_length",
-                                         "20 (MLP), stage 2",
-                                         "f34eecd28cc9781bdc3c7b61048d6e39893140fd8e58629ef52d83edd74c5ac5"),
-        "traj1_robot_stage2": table_run("trajectory length N = 1, stage 2", "traj_length", "1, stage 2",
-                                        "f2bfa8edd1f2ac1220f87e386c544143875e359390fa97866364d3c0276207c1"),
-        "traj5_robot_stage2": table_run("trajectory length N = 5, stage 2", "traj_length", "5, stage 2",
-                                        "08832f0a659b077ef42be71ffdf958b8411b51f8884c8f853f22b594d0adf4e8"),
-        "traj50_robot_stage2": table_run("trajectory length N = 50, stage 2", "traj_length", "50, stage 2",
-                                         "1062ac25d2e0e80dd75368d8eefda318f0aa5b93a565270256807c12c567e9b6"),
-        "traj20_robot_transformer": table_run("trajectory encoder: Transformer", "traj_encoder", "Transformer",
-                                              "77e60c845ff9b23bcca0de08a3c2dfb69a9cdaa7a49be2dbc6e2196654192011"),
-        "traj20_robot_transformer_stage2": table_run("trajectory encoder: Transformer, stage 2", "traj_encoder",
-                                                     "Transformer, stage 2",
-                                                     "3ad4ff896d7d5391b80d778c3562ef0ea36fda2af27b823807a055c70f308bf7"),
-        "privileged_hgps": table_run("privileged information: hGPS (GT)", "privileged", "hGPS (GT)",
-                                     "0b85873904b35fe58a4d1cd715abeb4e20afefadcccc0ad10f17e84e2dabbfb4"),
-        "privileged_hgps_traj": table_run("privileged information: hGPS + traj (GT)", "privileged",
-                                          "hGPS + traj (GT)",
-                                          "26a65643cb42e1162415ed9648615ce73037fb60dfb54327191a4ecbab9a868a"),
-        "privileged_hgps_latent": table_run("privileged information: z from hGPS", "privileged",
-                                            "z from hGPS (hGPS_A's stage 1)",
-                                            "4a1c7a3860924e75a60703502eec72c31cc5a72eb5592b3d68af037e311c93ff"),
-        "privileged_hgps_traj_latent": table_run("privileged information: z from hGPS + traj", "privileged",
-                                                 "z from hGPS + traj (hGPS_A + traj_A's stage 1)",
-                                                 "fc675f3bcea26abc5ca9a80d31343db1406414d11adb84ad95cf0e6652165562"),
-        "privileged_hgps_latent_stage2": table_run("privileged information: hGPS_A, stage 2", "privileged",
-                                                   "hGPS_A, stage 2",
-                                                   "6437e473f4a6aff83e357371abaaf5adead8f1abfc2beb464d0a88bb811bd457"),
-        "privileged_hgps_traj_latent_stage2": table_run("privileged information: hGPS_A + traj_A, stage 2",
-                                                        "privileged", "hGPS_A + traj_A, stage 2",
-                                                        "7d63344eb115e6dbe739017be1ce1cf2f1bfe171fa3c9f102d11bb5559f7077f"),
-        "orca_baseline": table_run("ORCA humanoids: Baseline", "orca", "Baseline + ORCA",
-                                   "ff11018aa1c0c706486c98a269ffa8fea0bde6c06b2dacbe6065f0b36d519292"),
-        "orca_sda_stage1": table_run("ORCA humanoids: SDA S1", "orca", "SDA S1 + ORCA",
-                                     "1a32f6e5867a35aead8414a9bd86afebf941bba64fba3d73f3f7fffd59fed744"),
-        "baseline_budget": table_run("Baseline, the study's run continued", "budget", "Baseline, 10.240M",
-                                     "354806ac5ef779f4da84669587831fc5d86d0e783b2812a90704a98e26676b98",
-                                     frames=2 * STUDY_FRAMES),
-        "sda_stage1_budget": table_run("SDA S1, the study's run continued", "budget", "SDA S1, 10.240M",
-                                       "39e9226bf8867098c0452c512b2771d6b71e07d43c34606b721d1061616bdc9f",
-                                       frames=2 * STUDY_FRAMES),
-        "scenes20_sda_stage1_paper_frame": table_run("scene repetition: SDA S1, paper frame, 20 apartments", "scenes",
-                                                     "SDA S1 (world frame), 20 apartments, test split",
-                                                     "aba53f8f5be2706bb888cc25029c711b26a82ff539fad469fc7a71a87127995d"),
-        "scenes20_baseline": table_run("scene repetition: Baseline, 20 apartments", "scenes",
-                                       "Baseline, 20 apartments, test split",
-                                       "136535c29b605748aa2bf130b79916a40e122b2d20c5fd7c2a080a76899a16e4"),
-        "noise_baseline_depth": noise_run("Baseline", "depth",
-                                          "66517b0c178992632b4881d0781179621d914f6287884bd7a91bfc076a6c75ec"),
-        "noise_baseline_bbox": noise_run("Baseline", "bbox",
-                                         "e84f6b15ba0a8ddd531ce75b750204beed2f44658ade86b1bdd182e94aac2b75"),
-        "noise_baseline_actuators": noise_run("Baseline", "actuators",
-                                              "628ce4da88ee01959c3130725177d9480c302ab5e4d3a84da01f5af8e0821c81"),
-        "noise_baseline_all": noise_run("Baseline", "all",
-                                        "84ac419d4a32a2c0e274c13eba94775de22a07eeb85745701f3b443b16220e62"),
-        "noise_sda_depth": noise_run("SDA S2", "depth",
-                                     "caf9e8945da06b41de8df8106dd7f1c348d06544c6a8831199b135fd9cdda781"),
-        "noise_sda_bbox": noise_run("SDA S2", "bbox",
-                                    "7ac6c389099dda40fdda2dc696d313e71fc66a4872c50d51c6f05d7e8b01f957"),
-        "noise_sda_actuators": noise_run("SDA S2", "actuators",
-                                         "cab930f25b3b6d7860c2a7f46cf247a69da084bcc843271bd0c227d50c25208d"),
-        "noise_sda_all": noise_run("SDA S2", "all",
-                                   "c0205d0bfacb5b286ecd1b48de56e66fa5b4b34ac6bd109fc87efc951ac0350f"),
-        "baseline_hgps": ZooEntry("Baseline (GT hGPS)", "stage1", "baseline_hgps", "results/study/eval_baseline_hgps",
-                          "study_hgps", "+exp=baseline_hgps",
-                          {
-                           0: "020396c998e7fba328b89fd2dab3a55160e33bc6262e8d610dff55cbc6ef2652",
-                           1: "05e242be14b2fed53be8b0b16a0ca157bf91c6bf6b4ed24ede476542b99a74cb",
-                           2: "190e829feb8d0ffc5224084d97eab6bc1245bc3a302016c344dd4a187f00357a",
-                          }),
-    }
-
-
-def entry(name: str) -> ZooEntry:
-    zoo = registry()
-    if name not in zoo:
-        raise ValueError(f"{name!r} is not in the zoo; its policies are {sorted(zoo)}")
-    return zoo[name]
+    def file(self, name: str, seed: int) -> Path:
+        """Where the registry says a seed's checkpoint is (it may be absent: a checkout
+        cloned without its results)."""
+        return self.path.parent / self.entry(name).seed(seed).file
 
 
 def zoo_dir() -> Path:
@@ -244,30 +105,49 @@ def zoo_dir() -> Path:
     return Path(os.environ.get("SDA_ZOO_DIR") or Path.home() / ".cache" / "sda" / "zoo")
 
 
+def registry_candidates() -> list[Path]:
+    """Where a registry is looked for, in order."""
+    given = os.environ.get(REGISTRY_ENV, "")
+    return [Path(given)] if given else [Path.cwd() / REGISTRY_FILE, zoo_dir() / BUNDLE_REGISTRY]
+
+
+def find_registry() -> Path | None:
+    return next((path for path in registry_candidates() if path.is_file()), None)
+
+
+def registry() -> Registry:
+    """The registry in use (``registry_candidates``); none found is an error that says where it looked."""
+    path = find_registry()
+    if path is None:
+        raise FileNotFoundError(f"no zoo registry: looked for {' and '.join(map(str, registry_candidates()))}. "
+                                "Run from a checkout of the SDA repository (its zoo.json), set $SDA_ZOO_REGISTRY, "
+                                "or download a release bundle's: `python -m sda.zoo fetch NAME --url BASE`")
+    return Registry.read(path)
+
+
 def bundle_name(name: str, seed: int) -> str:
     """A policy's seed in a release bundle and in the cache: ``NAME_seedN.pt``."""
     return f"{name}_seed{seed}.pt"
 
 
-def checkpoint(name: str, seed: int = 0) -> Path:
-    """The verified checkpoint file of a zoo policy's seed: a checkout's run under
-    ``results/``, else the download cache's copy (``python -m sda.zoo fetch``)."""
-    where = weights_location(name, seed)
+def weights_location(zoo: Registry, name: str, seed: int) -> Path | None:
+    """Where a policy's seed is here, unverified: the registry's file, else the download
+    cache's; None when neither is."""
+    listed, cached = zoo.file(name, seed), zoo_dir() / bundle_name(name, seed)
+    return listed if listed.exists() else cached if cached.is_file() else None
+
+
+def checkpoint(name: str, seed: int = 0, zoo: Registry | None = None) -> Path:
+    """The verified checkpoint file of a zoo policy's seed."""
+    zoo = zoo or registry()
+    where = weights_location(zoo, name, seed)
     if where is None:
-        raise FileNotFoundError(f"{name} seed {seed} is neither in a checkout ({entry(name).run(seed)}) nor in the "
-                                f"download cache ({zoo_dir() / bundle_name(name, seed)}): "
-                                f"`python -m sda.zoo fetch {name} --seed {seed}` downloads it "
-                                "(`python -m sda.zoo list` says where weights are looked for)")
+        raise FileNotFoundError(f"{name} seed {seed} is neither at {zoo.file(name, seed)} nor in the download cache "
+                                f"({zoo_dir() / bundle_name(name, seed)}): `python -m sda.zoo fetch {name} --seed "
+                                f"{seed}` downloads it (`python -m sda.zoo list` says where weights are looked for)")
     path = resolve_checkpoint(where) if where.is_dir() else where
-    check_digest(path, entry(name).digest(seed))
+    check_digest(path, zoo.entry(name).seed(seed).sha256)
     return path
-
-
-def weights_location(name: str, seed: int) -> Path | None:
-    """Where this installation has a policy's seed, unverified: its run directory in a
-    checkout, else the download cache's file; None when neither is here."""
-    run, cached = entry(name).run(seed), zoo_dir() / bundle_name(name, seed)
-    return run if run.is_dir() else cached if cached.is_file() else None
 
 
 def check_digest(path: Path, expected: str) -> None:
@@ -276,60 +156,79 @@ def check_digest(path: Path, expected: str) -> None:
         raise ValueError(f"{path} has sha256 {digest}, not the zoo's {expected}: the file changed")
 
 
-def fetch(name: str, seed: int = 0, base_url: str | None = None) -> Path:
-    """Download a policy's seed from a release bundle (``base_url``/NAME_seedN.pt, the
-    base from ``$SDA_ZOO_URL`` when not given) into the cache, and return it. The file is
-    written under a temporary name and kept only if its sha256 is the registry's."""
-    expected = entry(name).digest(seed)
-    base = base_url or os.environ.get("SDA_ZOO_URL", "")
-    if not base:
-        raise ValueError("no release to download from: give the base URL of a zoo bundle (--url, or $SDA_ZOO_URL); "
-                         "`python -m sda.zoo pack OUT` writes one from a checkout's results/")
-    target = zoo_dir() / bundle_name(name, seed)
+def download(url: str, target: Path, expected: str | None = None) -> Path:
+    """``url`` into ``target`` through a temporary file, kept only when complete (and, with
+    ``expected``, when its sha256 is that)."""
     target.parent.mkdir(parents=True, exist_ok=True)
     partial = target.with_suffix(".part")
-    url = f"{base.rstrip('/')}/{bundle_name(name, seed)}"
     try:
         with urllib.request.urlopen(url, timeout=60) as response, open(partial, "wb") as out:
             shutil.copyfileobj(response, out)
-        check_digest(partial, expected)
+        if expected:
+            check_digest(partial, expected)
     except (OSError, ValueError) as err:
         partial.unlink(missing_ok=True)
-        raise ValueError(f"could not fetch {name} seed {seed} from {url}: {err}") from None
+        raise ValueError(f"could not fetch {url}: {err}") from None
     os.replace(partial, target)
     return target
 
 
+def fetch(name: str, seed: int = 0, base_url: str | None = None) -> Path:
+    """Download a policy's seed from a release bundle (``base_url``/NAME_seedN.pt, the
+    base from ``$SDA_ZOO_URL`` when not given) into the cache, and return it; without a
+    registry here, the bundle's ``registry.json`` comes first. The file is kept only if
+    its sha256 is the registry's."""
+    base = (base_url or os.environ.get("SDA_ZOO_URL", "")).rstrip("/")
+    if not base:
+        raise ValueError("no release to download from: give the base URL of a zoo bundle (--url, or $SDA_ZOO_URL); "
+                         "`python -m sda.zoo pack OUT` writes one from the weights a registry lists")
+    if find_registry() is None:
+        download(f"{base}/{BUNDLE_REGISTRY}", zoo_dir() / BUNDLE_REGISTRY)
+        Registry.read(zoo_dir() / BUNDLE_REGISTRY)  # refuse a file that is not one
+    expected = registry().entry(name).seed(seed).sha256
+    try:
+        return download(f"{base}/{bundle_name(name, seed)}", zoo_dir() / bundle_name(name, seed), expected)
+    except ValueError as err:
+        raise ValueError(f"{name} seed {seed}: {err}") from None
+
+
 def pack(out: Path, names=None) -> list[Path]:
-    """A release bundle from a checkout: each policy's seed (all, or ``names``) as
-    ``NAME_seedN.pt`` in ``out``, checked against the registry, with ``SHA256SUMS``;
-    upload the folder's files as release assets and point ``$SDA_ZOO_URL`` at them."""
-    out = Path(out)
+    """A release bundle of the registry's policies (all, or ``names``): each seed as
+    ``NAME_seedN.pt`` in ``out``, checked against the registry, with ``SHA256SUMS`` and
+    the bundle's ``registry.json``; upload the folder's files as release assets and point
+    ``$SDA_ZOO_URL`` at them."""
+    zoo, out = registry(), Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    written, sums = [], []
-    for name in names or list(registry()):
-        for seed, digest in sorted(entry(name).sha256.items()):
+    written, sums, bundled = [], [], {}
+    for name in names or [*zoo.entries]:
+        item = zoo.entry(name)
+        for seed, listed in sorted(item.seeds.items()):
             target = out / bundle_name(name, seed)
-            shutil.copyfile(checkpoint(name, seed), target)
+            shutil.copyfile(checkpoint(name, seed, zoo), target)
             written.append(target)
-            sums.append(f"{digest}  {target.name}\n")
+            sums.append(f"{listed.sha256}  {target.name}\n")
+        bundled[name] = ZooEntry(item.row, item.agent,
+                                 {s: ZooSeed(bundle_name(name, s), z.sha256, z.metrics) for s, z in item.seeds.items()},
+                                 item.trained_by, item.settings)
     (out / "SHA256SUMS").write_text("".join(sums))
+    Registry(out / BUNDLE_REGISTRY, bundled).write()
     return written
 
 
 def load(name: str, seed: int = 0) -> LoadedAgent:
     """A zoo policy's seed as an agent: ``agent.policy`` acts in ``agent.make_env(sim, n)``."""
-    return load_agent(checkpoint(name, seed), entry(name).agent)
+    return load_agent(checkpoint(name, seed), registry().entry(name).agent)
 
 
 def evaluate(name: str, seed: int = 0, episodes: int = 10, threads: int = 1, overrides=()) -> tuple[list[dict], dict]:
-    """A zoo policy's seed on the first ``episodes`` test episodes of env=search, as the
-    study or its table evaluated it (so its rows equal the committed ones; ORCA humanoids
-    for the ORCA policies); ``overrides`` are more evaluate.py settings
-    (``env.max_steps=500`` for a quick look)."""
-    path = checkpoint(name, seed)
-    return evaluate_with([f"agent={entry(name).agent}", f"checkpoints=[{path}]", f"episodes={episodes}",
-                          *STUDY_PROTOCOL, f"threads={threads}", *trained_sensors(path), *entry(name).settings,
+    """A zoo policy's seed on the first ``episodes`` test episodes of env=search, as its
+    registry says it was scored (so its rows equal the committed ones; ORCA humanoids for
+    the ORCA policies); ``overrides`` are more evaluate.py settings (``env.max_steps=500``
+    for a quick look)."""
+    zoo = registry()
+    path = checkpoint(name, seed, zoo)
+    return evaluate_with([f"agent={zoo.entry(name).agent}", f"checkpoints=[{path}]", f"episodes={episodes}",
+                          *STUDY_PROTOCOL, f"threads={threads}", *trained_sensors(path), *zoo.entry(name).settings,
                           *overrides])
 
 
@@ -343,70 +242,45 @@ def at_least(lowest: int):
     return whole
 
 
-def weights_here() -> bool:
-    """Whether this installation has the zoo's weights: a checkout's ``results/``."""
-    return (ROOT / "results" / "study").is_dir()
-
-
-def locations() -> str:
-    """Every policy and seed with where its weights are looked for, and whether they are there."""
-    lines = [f"The zoo's weights are looked for under {ROOT / 'results'}"
-             + ("" if weights_here() else " (not here: they are in a checkout of the SDA repository's results/)")
-             + f", then in the download cache {zoo_dir()} (`python -m sda.zoo fetch NAME --seed N`)",
-             "", "| name | seed | agent | row | weights |", "|---|---|---|---|---|"]
-    for name, item in registry().items():
-        for seed in sorted(item.sha256):
-            where = weights_location(name, seed)
-            lines.append(f"| `{name}` | {seed} | {item.agent} | {item.row} | {where or 'not here'} |")
+def table(zoo: Registry) -> str:
+    """Every policy and seed with its metrics and how it was trained (Markdown)."""
+    lines = ["| name | seed | agent | row | " + " | ".join(PAPER_METRICS) + " | trained by |",
+             "|---|---|---|---|" + "---|" * len(PAPER_METRICS) + "---|"]
+    for name, item in zoo.entries.items():
+        for seed, listed in sorted(item.seeds.items()):
+            cells = " | ".join(f"{listed.metrics[k]:.2f}" if k in listed.metrics else "–" for k in PAPER_METRICS)
+            lines.append(f"| `{name}` | {seed} | {item.agent} | {item.row} | {cells} | {item.trained_by} |")
     return "\n".join(lines) + "\n"
 
 
-def table() -> str:
-    """Every zoo policy and seed with the metrics of its committed evaluation (Markdown)."""
-    lines = ["| name | seed | agent | row | " + " | ".join(METRICS) + " | trained by |",
-             "|---|---|---|---|" + "---|" * len(METRICS) + "---|"]
-    for name, item in registry().items():
-        for seed in sorted(item.sha256):
-            means = item.metrics(seed)
+def locations(zoo: Registry) -> str:
+    """Where the registry is, and for every policy and seed where its weights are (or that they are not here)."""
+    lines = [f"Registry: {zoo.path}. Weights are looked for where it says, then in the download cache {zoo_dir()} "
+             "(`python -m sda.zoo fetch NAME --seed N`)", "", "| name | seed | agent | row | weights |",
+             "|---|---|---|---|---|"]
+    for name, item in zoo.entries.items():
+        for seed in sorted(item.seeds):
             lines.append(f"| `{name}` | {seed} | {item.agent} | {item.row} | "
-                         + " | ".join(f"{means[k]:.2f}" for k in METRICS)
-                         + f" | `+sweep={item.sweep}` ({item.overrides}) |")
+                         f"{weights_location(zoo, name, seed) or 'not here'} |")
     return "\n".join(lines) + "\n"
 
 
-def summary() -> str:
-    """The README's short zoo table: the names of the main comparison's policies (the
-    ``study*`` sweeps; the README's results table above it has their metrics), then how
-    many more policies the paper tables add (``table()`` lists them all, with metrics)."""
-    lines = ["| name | agent | seeds | row | trained by |", "|---|---|---|---|---|"]
-    zoo = registry()
-    study = {name: item for name, item in zoo.items() if item.sweep.startswith("study")}
-    for name, item in study.items():
-        lines.append(f"| `{name}` | {item.agent} | {len(item.sha256)} | {item.row} "
-                     f"| `+sweep={item.sweep}` ({item.overrides}) |")
-    lines += ["", f"and {len(zoo) - len(study)} policies of the paper's other tables (seed 0 each): "
-              "`python -m sda.zoo list` lists every policy with its metrics."]
-    return "\n".join(lines) + "\n"
-
-
-README_START, README_END = "<!-- zoo: python -m sda.zoo list --write writes this block -->", "<!-- zoo end -->"
-
-
-def write_tables() -> None:
-    """The whole zoo table into ``results/zoo.md`` (the docs include it) and ``summary()``
-    into the README's block."""
-    (ROOT / "results" / "zoo.md").write_text(table())
-    readme = ROOT / "README.md"
-    head, rest = readme.read_text().split(README_START, 1)
-    readme.write_text(head + README_START + "\n" + summary() + README_END + rest.split(README_END, 1)[1])
+def list(where: bool = True) -> str:  # the builtin is not used in this module: sda.zoo.list() as the command
+    """What ``python -m sda.zoo list --where`` prints: the registry in use and, for every
+    policy and seed, where its weights are; without a registry, where one was looked for.
+    ``where=False``: the policies with their metrics instead."""
+    try:
+        zoo = registry()
+    except FileNotFoundError as err:
+        return f"{err}\n"
+    return locations(zoo) if where else table(zoo)
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="python -m sda.zoo", description=__doc__.split("\n\n")[0])
     commands = parser.add_subparsers(dest="command", required=True)
-    listing = commands.add_parser("list", help="every policy and seed, with the metrics of its committed evaluation")
-    listing.add_argument("--write", action="store_true",
-                         help="also write the table to results/zoo.md and its summary to the README's zoo block")
+    listing = commands.add_parser("list", help="every policy and seed: its metrics, or with --where its weights")
+    listing.add_argument("--where", action="store_true", help="where the registry and each seed's weights are")
     run = commands.add_parser("eval", help="evaluate one policy's seed on test episodes of env=search")
     run.add_argument("name")
     run.add_argument("--seed", type=at_least(0), default=0)
@@ -416,23 +290,21 @@ def main(argv=None):
     get.add_argument("name")
     get.add_argument("--seed", type=at_least(0), default=0)
     get.add_argument("--url", default=None, help="the release bundle's base URL (default: $SDA_ZOO_URL)")
-    bundle = commands.add_parser("pack", help="write the release bundle (every policy's seeds) from a checkout")
+    bundle = commands.add_parser("pack", help="write a release bundle of the registry's policies")
     bundle.add_argument("out")
     args = parser.parse_args(argv)
-    if args.command == "list":
-        print(table() if weights_here() else locations(), end="")
-        if args.write:
-            write_tables()
-        return
-    if args.command in ("fetch", "pack"):
-        try:
-            print(fetch(args.name, args.seed, args.url) if args.command == "fetch" else
-                  f"{len(pack(Path(args.out)))} files and SHA256SUMS in {args.out}")
-        except (ValueError, FileNotFoundError) as err:
-            parser.exit(2, f"python -m sda.zoo {args.command}: error: {err}\n")
-        return
-    _, summary = evaluate(args.name, args.seed, args.episodes, args.threads)
-    print(" ".join(f"{k} {summary['mean'][k]:.2f}" for k in METRICS))
+    try:
+        if args.command == "list":
+            print(locations(registry()) if args.where else table(registry()), end="")
+        elif args.command == "fetch":
+            print(fetch(args.name, args.seed, args.url))
+        elif args.command == "pack":
+            print(f"{len(pack(Path(args.out)))} files, SHA256SUMS and {BUNDLE_REGISTRY} in {args.out}")
+        else:
+            _, summary = evaluate(args.name, args.seed, args.episodes, args.threads)
+            print(" ".join(f"{k} {summary['mean'][k]:.2f}" for k in PAPER_METRICS))
+    except (ValueError, FileNotFoundError) as err:
+        parser.exit(2, f"python -m sda.zoo {args.command}: error: {err}\n")
 
 
 if __name__ == "__main__":

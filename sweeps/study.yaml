@@ -6,24 +6,15 @@
 #   train:    python train.py -m +sweep=study hydra/launcher=local resume=auto
 #             (2 jobs at once, one thread each, seed by seed; stop and start again at will)
 #   stage 2:  python train.py -m +sweep=study_stage2
-#   evaluate: python -m sda.eval.study          (100 test episodes per row, then the table)
+#   evaluate: python -m study.main_table          (100 test episodes per row, then the table)
 # Budget (measured here): 850-1,000 frames/s per lane with two lanes of one thread on 2 cores, so
 # ~1.5 h per run per lane: the 9 runs ~7 h of the machine; the paper trains 250M frames per run on 4 GPUs.
+defaults:
+  - /preset/study  # the study's batch shape, CNN, entropy and logger (conf/preset/study.yaml)
+  - _self_
 total_frames: 5120000
 checkpoint_every: 204800
 snapshot_every: 1024000  # weights-only snapshots (checkpoints/snapshots/): the gap along the budget
-# The batch shape and CNN the study trained with (the defaults before they became
-# 64 sub-envs x 32 steps and 4/8 channels): its runs resume and feed stage 2 unchanged.
-algo:
-  entropy_coef: 0.01  # what these runs trained with (the default became Habitat's 1e-4 after)
-  num_envs: 32
-  rollout_steps: 64
-model:
-  cnn_channels: 8
-  cnn_precision: float32
-logger:
-  backends: [csv]
-  progress: false
 hydra:
   sweep:
     dir: results/study

@@ -2,26 +2,18 @@
 # Stage 2 of the study: the adapter on each SDA stage-1 run of +sweep=study,
 # 1.024M frames each, into results/study/traj20_robot_stage2_seedN.
 #   train:    python train.py -m +sweep=study_stage2 resume=auto   (after +sweep=study)
-#   evaluate: python -m sda.eval.study
+#   evaluate: python -m study.main_table
 # Budget: 1.024M frames at 446 frames/s (2 threads, benchmarks/train_speed.py) ~40 min per run, longer in a
 # one-thread lane; the paper trains stage 2 for 5M frames.
+defaults:
+  - /preset/study  # the study's batch shape, CNN, entropy and logger (conf/preset/study.yaml)
+  - _self_
 stage: 2
 stage1_checkpoint: results/study/${exp_name}_seed${seed}
 total_frames: 1024000
 checkpoint_every: 102400
-# The batch shapes and CNN the study trained with (the defaults before they became
-# 64 sub-envs x 32 steps and 4/8 channels): its runs resume and feed stage 2 unchanged.
-algo:
-  num_envs: 32
-  rollout_steps: 64
-model:
-  cnn_channels: 8
-  cnn_precision: float32
 stage2:
   num_envs: 32  # the stage-2 default before it became 64
-logger:
-  backends: [csv]
-  progress: false
 hydra:
   sweep:
     dir: results/study

@@ -9,7 +9,10 @@
 # against the DAgger-mix row: F 0.18 vs 0.09 (p 0.004), CR 0.04 vs 0.13 (p 0.02), ES 0.24 vs
 # 0.14 (p 0.06), S 0.48 vs 0.40 (p 0.2); results/study/stage2_boxes_seed0.md.
 #   train:    python train.py -m +sweep=study_stage2_boxes resume=auto  (after the main sweeps)
-#   evaluate: python -m sda.eval.study   (row "SDA S2, DAgger mix + relative + boxes")
+#   evaluate: python -m study.main_table   (row "SDA S2, DAgger mix + relative + boxes")
+defaults:
+  - /preset/study  # the study's batch shape, CNN, entropy and logger (conf/preset/study.yaml)
+  - _self_
 stage: 2
 stage1_checkpoint: results/study/${exp_name}_seed${seed}
 total_frames: 1024000
@@ -18,17 +21,6 @@ stage2:
   loss: relative
   expert_share: 0.5
   history_inputs: [perception, bbox]
-# The batch shape and CNN the study trained with (the defaults before they became
-# 64 sub-envs x 32 steps and 4/8 channels): its runs resume and feed stage 2 unchanged.
-algo:
-  num_envs: 32
-  rollout_steps: 64
-model:
-  cnn_channels: 8
-  cnn_precision: float32
-logger:
-  backends: [csv]
-  progress: false
 hydra:
   sweep:
     dir: results/study

@@ -9,7 +9,10 @@
 #   * the MSE is ruled by the far humanoid's large latents (|z| ~ 20 finding, ~ 2 following):
 #     stage2.loss=relative weighs each step's error by its |z|^2.
 #   train:    python train.py -m +sweep=study_stage2_dagger resume=auto  (after the main sweeps)
-#   evaluate: python -m sda.eval.study   (row "SDA S2, DAgger mix + relative")
+#   evaluate: python -m study.main_table   (row "SDA S2, DAgger mix + relative")
+defaults:
+  - /preset/study  # the study's batch shape, CNN, entropy and logger (conf/preset/study.yaml)
+  - _self_
 stage: 2
 stage1_checkpoint: results/study/${exp_name}_seed${seed}
 total_frames: 1024000
@@ -17,17 +20,6 @@ checkpoint_every: 102400
 stage2:
   loss: relative
   expert_share: 0.5
-# The batch shape and CNN the study trained with (the defaults before they became
-# 64 sub-envs x 32 steps and 4/8 channels): its runs resume and feed stage 2 unchanged.
-algo:
-  num_envs: 32
-  rollout_steps: 64
-model:
-  cnn_channels: 8
-  cnn_precision: float32
-logger:
-  backends: [csv]
-  progress: false
 hydra:
   sweep:
     dir: results/study

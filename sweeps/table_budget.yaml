@@ -6,23 +6,16 @@
 # only, so the continuation starts a fresh Adam optimiser at the same constant learning
 # rate (algo.anneal_lr is off): its moments re-estimate within a few updates.
 #   train:    python train.py -m +sweep=table_budget resume=auto
-#   evaluate: python -m sda.eval.paper_tables evaluate --tables budget
+#   evaluate: python -m study.paper_tables evaluate --tables budget
 # Budget: 5.12M frames per run, ~95 min each at ~900 frames/s (one thread on an AMD EPYC).
+defaults:
+  - /preset/study  # the study's batch shape, CNN, entropy and logger (conf/preset/study.yaml)
+  - _self_
 stage: 1
 init_from: results/study/${exp_name}_seed${seed}
 total_frames: 5120000
 checkpoint_every: 204800
 snapshot_every: 1024000
-algo:
-  entropy_coef: 0.01  # what these runs trained with (the default became Habitat's 1e-4 after)
-  num_envs: 32
-  rollout_steps: 64
-model:
-  cnn_channels: 8
-  cnn_precision: float32
-logger:
-  backends: [csv]
-  progress: false
 hydra:
   sweep:
     dir: results/tables/runs

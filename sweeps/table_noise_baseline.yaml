@@ -3,22 +3,15 @@
 # frames on env=search) fine-tuned 1.024M frames more with each noise type (conf/noise/),
 # with the study's batch shape and CNN. SDA's rows: +sweep=table_noise_sda.
 #   train:    python train.py -m +sweep=table_noise_baseline resume=auto
-#   evaluate: python -m sda.eval.paper_tables evaluate --tables noise
+#   evaluate: python -m study.paper_tables evaluate --tables noise
 # Budget: 1.024M frames per noise type, ~20 min each at ~900 frames/s (one thread on an AMD EPYC).
+defaults:
+  - /preset/study  # the study's batch shape, CNN, entropy and logger (conf/preset/study.yaml)
+  - _self_
 stage: 1
 init_from: results/study/baseline_seed${seed}
 total_frames: 1024000
 checkpoint_every: 102400
-algo:
-  entropy_coef: 0.01  # what these runs trained with (the default became Habitat's 1e-4 after)
-  num_envs: 32
-  rollout_steps: 64
-model:
-  cnn_channels: 8
-  cnn_precision: float32
-logger:
-  backends: [csv]
-  progress: false
 hydra:
   sweep:
     dir: results/tables/runs

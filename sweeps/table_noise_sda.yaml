@@ -4,24 +4,18 @@
 # (conf/noise/): the adapter learns to infer z from noisy inputs while the stage-1 policy
 # stays frozen, as stage 2 keeps it. The study's batch shapes, CNN and stage-2 sub-envs.
 #   train:    python train.py -m +sweep=table_noise_sda resume=auto
-#   evaluate: python -m sda.eval.paper_tables evaluate --tables noise
+#   evaluate: python -m study.paper_tables evaluate --tables noise
 # Budget: 1.024M frames per noise type, ~40 min each (one thread on an AMD EPYC).
+defaults:
+  - /preset/study  # the study's batch shape, CNN, entropy and logger (conf/preset/study.yaml)
+  - _self_
 stage: 2
 stage1_checkpoint: results/study/${exp_name}_seed${seed}
 init_from: results/study/${exp_name}_stage2_seed${seed}
 total_frames: 1024000
 checkpoint_every: 102400
-algo:
-  num_envs: 32
-  rollout_steps: 64
-model:
-  cnn_channels: 8
-  cnn_precision: float32
 stage2:
   num_envs: 32
-logger:
-  backends: [csv]
-  progress: false
 hydra:
   sweep:
     dir: results/tables/runs

@@ -5,23 +5,16 @@
 # study's batch shape and CNN, seed 0, 1.024M frames. The rows without ORCA are the
 # study's runs at the same budget (results/study/budget/).
 #   train:    python train.py -m +sweep=table_orca resume=auto
-#   evaluate: python -m sda.eval.paper_tables evaluate --tables orca
+#   evaluate: python -m study.paper_tables evaluate --tables orca
 # Budget: 1.024M frames per run, ~20 min each at ~900 frames/s (one thread on an AMD EPYC).
+defaults:
+  - /preset/study  # the study's batch shape, CNN, entropy and logger (conf/preset/study.yaml)
+  - _self_
 total_frames: 1024000
 checkpoint_every: 102400
 env:
   human_avoidance: orca
   waypoint_radius: 0.2
-algo:
-  entropy_coef: 0.01  # what these runs trained with (the default became Habitat's 1e-4 after)
-  num_envs: 32
-  rollout_steps: 64
-model:
-  cnn_channels: 8
-  cnn_precision: float32
-logger:
-  backends: [csv]
-  progress: false
 hydra:
   sweep:
     dir: results/tables/runs

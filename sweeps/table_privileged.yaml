@@ -6,20 +6,13 @@
 # trajectories in the robot's frame. The trajectory row they are compared with is the
 # study's traj20_robot_seed0 at the same budget (its evaluation under results/study/budget/).
 #   train:    python train.py -m +sweep=table_privileged resume=auto
-#   evaluate: python -m sda.eval.paper_tables evaluate    (then: python -m sda.eval.paper_tables write)
+#   evaluate: python -m study.paper_tables evaluate    (then: python -m study.paper_tables write)
 # Budget: 1.024M frames per run, ~20 min at ~900 frames/s (one thread on an AMD EPYC).
+defaults:
+  - /preset/study  # the study's batch shape, CNN, entropy and logger (conf/preset/study.yaml)
+  - _self_
 total_frames: 1024000
 checkpoint_every: 102400
-algo:
-  entropy_coef: 0.01  # what these runs trained with (the default became Habitat's 1e-4 after)
-  num_envs: 32
-  rollout_steps: 64
-model:
-  cnn_channels: 8
-  cnn_precision: float32
-logger:
-  backends: [csv]
-  progress: false
 hydra:
   sweep:
     dir: results/tables/runs

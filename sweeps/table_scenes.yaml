@@ -6,24 +6,17 @@
 # 20 training apartments of env=search (env.num_scenes=20), the study's batch shape, CNN and
 # budget (5.12M frames), seed 0. The study's traj20_seed0 is the same run on all 1,000.
 #   train:    python train.py -m +sweep=table_scenes hydra/launcher=local resume=auto
-#   evaluate: python -m sda.eval.paper_tables evaluate --tables scenes
+#   evaluate: python -m study.paper_tables evaluate --tables scenes
 #             (new episodes in those 20 apartments, and the test split; z and z = 0)
 # Budget: 5.12M frames per run, ~65-95 min each at 900-1,400 frames/s (one thread on an AMD EPYC).
+defaults:
+  - /preset/study  # the study's batch shape, CNN, entropy and logger (conf/preset/study.yaml)
+  - _self_
 total_frames: 5120000
 checkpoint_every: 204800
 snapshot_every: 1024000
 env:
   num_scenes: 20
-algo:
-  entropy_coef: 0.01  # what these runs trained with (the default became Habitat's 1e-4 after)
-  num_envs: 32
-  rollout_steps: 64
-model:
-  cnn_channels: 8
-  cnn_precision: float32
-logger:
-  backends: [csv]
-  progress: false
 hydra:
   sweep:
     dir: results/tables/runs

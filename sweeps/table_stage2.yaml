@@ -8,8 +8,11 @@
 #   train:    python train.py -m +sweep=table_traj resume=auto      (the stage-1 runs, first)
 #             python train.py -m +sweep=table_privileged resume=auto
 #             python train.py -m +sweep=table_stage2 hydra/launcher=local resume=auto
-#   evaluate: python -m sda.eval.paper_tables evaluate --tables traj_length,traj_encoder,privileged
+#   evaluate: python -m study.paper_tables evaluate --tables traj_length,traj_encoder,privileged
 # Budget: 1.024M frames per run, ~30 min each (one thread on an AMD EPYC).
+defaults:
+  - /preset/study  # the study's batch shape, CNN, entropy and logger (conf/preset/study.yaml)
+  - _self_
 stage: 2
 stage1_checkpoint: results/tables/runs/${exp_name}_seed${seed}
 total_frames: 1024000
@@ -18,15 +21,6 @@ stage2:
   loss: relative
   expert_share: 0.5
   history_inputs: [perception, bbox]
-algo:
-  num_envs: 32
-  rollout_steps: 64
-model:
-  cnn_channels: 8
-  cnn_precision: float32
-logger:
-  backends: [csv]
-  progress: false
 hydra:
   sweep:
     dir: results/tables/runs

@@ -90,3 +90,20 @@ def test_slurm_settings_compose_into_the_typed_config():
                                             "checkpoint_every=16384"])
     algo = train_config(node).algo
     assert algo.slurm == {"partition": "cpu", "timeout_min": 600} and algo.frames_per_batch == 32 * 8 * 64
+
+
+def test_torchrls_private_carrier_is_read_in_one_place_that_names_the_version_it_needs():
+    """An exact mid-segment resume reads the tensordict TorchRL's Collector carries between
+    batches (``_carrier``, private): only ``sda.train.collectors`` touches it, and a TorchRL
+    without it is refused by name instead of failing somewhere inside a resume."""
+    from pathlib import Path
+
+    import torchrl
+
+    from sda.train import collectors
+    root = Path(collectors.__file__).resolve().parents[1]
+    touching = sorted(str(p.relative_to(root)) for p in root.rglob("*.py") if "._carrier" in p.read_text())
+    assert touching == ["train/collectors.py"]
+    with pytest.raises(RuntimeError, match=f"torchrl {torchrl.__version__}'s Collector keeps no '_carrier'.*"
+                                           f"Pin torchrl {collectors.CARRIER_TORCHRL}"):
+        collectors.carried_state(object())

@@ -12,8 +12,8 @@ import torch
 from sda.checkpoint import load_checkpoint
 from sda.models.config import ModelConfig
 from sda.sim.config import make_config
+from sda.train.interruption import TrainingInterrupted
 from sda.train.logs import RunLogger
-from sda.train.segments import TrainingInterrupted
 from sda.train.stage1 import Stage1Trainer
 from tests.stage_runs import config, stage2
 from tests.test_train import SMALL_MODEL
@@ -64,7 +64,7 @@ def test_a_stop_signal_mid_segment_checkpoints_and_the_resumed_run_matches_an_un
 
 @pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT, signal.SIGUSR1])
 def test_each_stop_signal_asks_once_and_a_second_one_stops_at_once(signum):
-    from sda.train.segments import StopSignals
+    from sda.train.interruption import StopSignals
     before = signal.getsignal(signum)
     with StopSignals() as stop:
         os.kill(os.getpid(), signum)

@@ -1,5 +1,5 @@
 """The study's tools: finalizing a finished run, the study's jobs, and its evaluation
-(``python -m sda.eval.study``)."""
+(``python -m study.main_table``)."""
 
 import json
 from pathlib import Path
@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from sda.checkpoint import finalize, load_checkpoint, newest_frames
-from sda.eval import study as evaluate_study
 from sda.models.loading import load_agent
+from study import main_table as evaluate_study
 from tests.test_train import trainer
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -77,7 +77,7 @@ def hand_made_evaluation(folder, s_values, es_values):
 
 
 def test_paper_tables_put_ours_beside_the_paper_and_test_each_row_against_the_reference(tmp_path):
-    from sda.eval import paper_tables
+    from study import paper_tables
     table = paper_tables.TABLES["traj_length"]
     by_label = {r.label: r for r in table.rows}
     hand_made_evaluation(tmp_path / by_label["20 (MLP)"].evaluation, [1, 1, 1, 1, 0, 1], [1, 0, 1, 0, 1, 0])
@@ -106,14 +106,14 @@ def test_paper_tables_put_ours_beside_the_paper_and_test_each_row_against_the_re
 
 
 def test_the_committed_paper_tables_are_what_the_command_writes(tmp_path):
-    from sda.eval import paper_tables
+    from study import paper_tables
     base = paper_tables.root()
     for path in paper_tables.write(base, tmp_path):
         assert path.read_text() == (base / "results" / "tables" / path.name).read_text(), path.name
 
 
 def test_the_budget_table_evaluates_snapshots_of_a_run_still_training(tmp_path, monkeypatch):
-    from sda.eval import paper_tables
+    from study import paper_tables
     table = paper_tables.TABLES["budget"]
     by_label = {r.label: r for r in table.rows}
     assert [r.label for r in table.rows[:2]] == ["Baseline, 1.024M", "SDA S1, 1.024M"]
@@ -157,7 +157,7 @@ def test_the_budget_table_evaluates_snapshots_of_a_run_still_training(tmp_path, 
 
 
 def test_the_scene_table_evaluates_in_the_training_apartments_and_on_the_test_split(tmp_path, monkeypatch):
-    from sda.eval import paper_tables
+    from study import paper_tables
     table = paper_tables.TABLES["scenes"]
     by_label = {r.label: r for r in table.rows}
     seen = by_label["z = 0, 20 apartments, in them"]
@@ -180,7 +180,7 @@ def test_the_scene_table_evaluates_in_the_training_apartments_and_on_the_test_sp
 def test_a_run_s_wall_time_leaves_out_the_pause_between_a_stop_and_its_resume(tmp_path):
     """10 min to a SIGTERM checkpoint (the 2 min after the last regular one count: that
     checkpoint kept them), a 2-hour pause, then 30 min after the resume: 40 min of wall time."""
-    from sda.eval import paper_tables
+    from study import paper_tables
     run = tmp_path / "run"
     (run / "checkpoints").mkdir(parents=True)
     (run / "checkpoints" / "ckpt_000002048000.pt").touch()

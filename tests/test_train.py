@@ -370,7 +370,8 @@ def test_eval_every_logs_held_out_episode_metrics_at_the_checkpoints_that_cross_
 
 def test_every_batch_logs_where_its_time_went(tmp_path):
     """The trainer's own phase times (sda.train.timing): per batch, collect = simulate +
-    infer + plumbing, each positive, and update; the timing hooks are gone after the loop;
+    infer + plumbing, each positive, and update, of which the advantages, loss, backward
+    and optimiser sections are parts; the timing hooks are gone after the loop;
     and the policy's statistics (action scale, |action|, advantage and target spread)."""
     from sda.eval.plots import read_curve
     t = trainer(tmp_path, frames=128)
@@ -380,6 +381,10 @@ def test_every_batch_logs_where_its_time_went(tmp_path):
     assert all(len(v) == 2 and (v > 0).all() for v in phases.values()), phases
     np.testing.assert_allclose(phases["simulate"] + phases["infer"] + phases["plumbing"], phases["collect"],
                                rtol=1e-6)
+    sections = {k: read_curve(tmp_path, f"time/update_{k}_ms")[1] for k in ("advantages", "loss", "backward",
+                                                                           "optimiser")}
+    assert all(len(v) == 2 and (v > 0).all() for v in sections.values()), sections
+    assert (sum(sections.values()) < phases["update"]).all()  # the sections are parts of the update
     assert not t.policy._forward_hooks and not t.policy._forward_pre_hooks
     for key in ("action_scale", "action_abs", "action_loc_std", "advantage_std", "value_target_std"):
         assert (read_curve(tmp_path, f"train/{key}")[1] > 0).all(), key

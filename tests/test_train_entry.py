@@ -190,7 +190,7 @@ def test_a_sweep_stopped_by_sigterm_and_started_again_finishes_every_job_on_the_
     """With the basic launcher the job in progress checkpoints, the sweep stops with it and
     exits 75; with joblib's (hydra/launcher=local) the signal goes to the process group, as
     SLURM's and a terminal's do, and every job in progress checkpoints mid-segment."""
-    from sda.train.segments import EXIT_INTERRUPTED
+    from sda.train.interruption import EXIT_INTERRUPTED
     whole = sweep(sweep_dir=tmp_path / "whole", wait=False)  # beside the cut sweeps: one thread each
     proc = sweep(sweep_dir=tmp_path / "cut", wait=False)
     parallel = sweep("hydra/launcher=joblib", "hydra.launcher.n_jobs=2", sweep_dir=tmp_path / "parallel", wait=False)

@@ -5,8 +5,7 @@ from tensordict.nn import TensorDictModule
 
 from sda.agents.policies import HeuristicPolicy
 from sda.envs import make_torchrl_env
-from sda.envs.recording import record_policy_episode
-from sda.eval.video import write_strip, write_video
+from sda.envs.recording import record_policy_episode, write_strip, write_video
 from sda.sim.config import make_config
 from sda.sim.simulator import SocialNavSim
 

@@ -3,8 +3,8 @@
 # minibatches, lr 2.5e-4, entropy 1e-4, gradient clip 0.2, GAE 0.99 / 0.95, advantages not
 # normalised, the clipped value loss (use_clipped_value_loss, clip 0.2); Adam's eps 1e-5 is
 # every preset's. Rewards unscaled, as Habitat's PPO sees them: with advantages not
-# normalised, the project's 0.1 scale makes every policy step ten times smaller (the
-# screening at 0.1 clipped no sample in 2M frames: results/screen_habitat/*/csv).
+# normalised, the project's 0.1 scale made the advantages ten times smaller and the updates
+# shrank with them (docs/results.md, "Screening Habitat's differences").
 # Choose it with algo=habitat; its action distribution is model.action_dist=habitat.
 num_envs: 24
 workers: 1

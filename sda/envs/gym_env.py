@@ -15,25 +15,17 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from sda.envs.layout import observation_bounds
 from sda.envs.render import FramePainter, sim_frame
 from sda.sim.config import SimConfig, make_config
 from sda.sim.simulator import SocialNavSim, non_negative_ints
 from sda.sim.world import DT
 
-WORLD_LIMIT = 100.0  # metres; every scene lies well inside
-
 
 def observation_space(cfg) -> spaces.Dict:
-    k, h, w = len(cfg.cameras), cfg.depth_height, cfg.depth_width
-    pi = np.float32(np.pi)
-    return spaces.Dict({
-        "depth": spaces.Box(0.0, cfg.max_depth, (k, h, w), np.float32),
-        "hit_id": spaces.Box(0, 255, (k, h, w), np.uint8),
-        "hgps": spaces.Box(np.array([0.0, -pi], np.float32), np.array([WORLD_LIMIT, pi], np.float32)),
-        "human_pos": spaces.Box(-WORLD_LIMIT, WORLD_LIMIT, (2,), np.float32),
-        "robot_pose": spaces.Box(np.array([-WORLD_LIMIT, -WORLD_LIMIT, -pi], np.float32),
-                                 np.array([WORLD_LIMIT, WORLD_LIMIT, pi], np.float32)),
-    })
+    """The observations as gymnasium spaces (``sda.envs.layout``, which the TorchRL specs share)."""
+    bounds = observation_bounds(cfg)
+    return spaces.Dict({key: spaces.Box(low, high, dtype=low.dtype) for key, (low, high) in bounds.items()})
 
 
 class SocialNavEnv(gym.Env):

@@ -19,7 +19,7 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
-from sda.envs.gym_env import WORLD_LIMIT
+from sda.envs.layout import observation_bounds
 from sda.resources import env_preset
 from sda.sim.config import SimConfig, make_config
 from sda.sim.metrics import BEHAVIOURS, METRIC_NAMES
@@ -28,6 +28,13 @@ from sda.sim.simulator import IDLE_EPISODE, SocialNavSim
 OBS_KEYS = ("depth", "hit_id", "hgps", "human_pos", "robot_pose", "behaviour")
 RECORD_FIELDS = ("scene_index", "start_rules_met", "failure_cause")  # per-episode facts beside the metrics
 EPISODE_FIELDS = METRIC_NAMES + RECORD_FIELDS  # float64, under "episode_metrics", NaN except at episode ends
+
+
+def batched_bounds(low: np.ndarray, high: np.ndarray, batch: torch.Size) -> Bounded:
+    """The TorchRL spec of one observation of ``observation_bounds``, for ``batch`` sub-envs."""
+    low, high = torch.from_numpy(low), torch.from_numpy(high)
+    shape = batch + low.shape
+    return Bounded(low.expand(shape), high.expand(shape), shape, dtype=low.dtype)
 
 
 class SocialNavTorchEnv(EnvBase):
@@ -47,19 +54,10 @@ class SocialNavTorchEnv(EnvBase):
 
     def _make_specs(self):
         cfg, n = self.cfg, self.batch_size
-        img = n + (len(cfg.cameras), cfg.depth_height, cfg.depth_width)
-        pi = float(np.pi)
-        lim = WORLD_LIMIT
         metrics = Composite({k: Unbounded(n, dtype=torch.float64) for k in EPISODE_FIELDS}, shape=n)
         metrics["episode_id"] = Unbounded(n, dtype=torch.int64)
         self.observation_spec = Composite(
-            depth=Bounded(0.0, cfg.max_depth, img, dtype=torch.float32),
-            hit_id=Bounded(0, 255, img, dtype=torch.uint8),
-            hgps=Bounded(torch.tensor([0.0, -pi]).expand(n + (2,)), torch.tensor([lim, pi]).expand(n + (2,)),
-                         n + (2,), dtype=torch.float32),
-            human_pos=Bounded(-lim, lim, n + (2,), dtype=torch.float32),
-            robot_pose=Bounded(torch.tensor([-lim, -lim, -pi]).expand(n + (3,)),
-                               torch.tensor([lim, lim, pi]).expand(n + (3,)), n + (3,), dtype=torch.float32),
+            **{key: batched_bounds(low, high, n) for key, (low, high) in observation_bounds(cfg).items()},
             behaviour=Categorical(len(BEHAVIOURS), n, dtype=torch.int64),
             episode_metrics=metrics,
             shape=n,

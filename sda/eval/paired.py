@@ -3,11 +3,10 @@ metric (scipy's ``ttest_rel``). This is the test for one training seed of each a
 diagnosis, or a budget-by-budget look at a study run); claims about methods need several
 seeds and Welch's t-test over them (``sda.eval.report``).
 
-    python -m sda.eval.paired "traj20_robot 1M=results/study/interim/A" "baseline 1M=results/study/interim/B"
+    python -m sda.eval.paired "traj20_robot 1M=EVAL_A" "baseline 1M=EVAL_B"
 
-    python -m sda.eval.paired "boxes=results/study/eval_sda_stage2_boxes" \
-        "dagger=results/study/eval_sda_stage2_dagger" --run-a results/study/traj20_robot_stage2_boxes_seed1 \
-        --run-b results/study/traj20_robot_stage2_dagger_seed1
+    python -m sda.eval.paired "boxes=EVAL_BOXES" "dagger=EVAL_DAGGER" \
+        --run-a RUNS/traj20_robot_stage2_boxes_seed1 --run-b RUNS/traj20_robot_stage2_dagger_seed1
 
 Episodes are matched by ``episode_id``, and refused where the same id was played in
 another apartment (``scene_index``: evaluations of different splits). An evaluation of

@@ -22,10 +22,9 @@ from tqdm import tqdm
 from sda.checkpoint import write_files_atomically
 from sda.config import EvalConfig, apply_threads, eval_config, register_configs
 from sda.envs.evaluation import evaluate_policy
-from sda.envs.recording import record_policy_episode
+from sda.envs.recording import record_policy_episode, write_video
 from sda.eval.agents import AGENTS, TRAINED_AGENTS
 from sda.eval.tables import TABLE_METRICS
-from sda.eval.video import write_video
 from sda.resources import config_dirs
 from sda.sim.metrics import METRIC_NAMES
 

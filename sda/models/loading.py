@@ -20,7 +20,7 @@ from tensordict.nn import ProbabilisticTensorDictSequential, TensorDictModule, T
 from torchrl.envs import TransformedEnv
 
 from sda import __version__ as SDA_VERSION
-from sda.checkpoint import config_differences, load_checkpoint, resolve_checkpoint
+from sda.checkpoint import STRUCTURAL, check_compatible, config_differences, load_checkpoint, resolve_checkpoint
 from sda.models.config import ModelConfig, ObsShape, Stage2Config
 from sda.models.policy import Agent, build_agent
 from sda.models.stage2 import Adapter, build_adapter, build_stage2_agent
@@ -28,7 +28,7 @@ from sda.sim.config import SimConfig, make_config
 from sda.sim.detector import BOX_SIZE
 from sda.transforms.stack import TransformsConfig, make_env
 
-SENSOR_SETTINGS = {"env": ("cameras", "depth_width", "depth_height", "hfov_deg", "max_depth")}
+SENSOR_SETTINGS = {"env": STRUCTURAL["env"]}  # what an evaluation env must share with the checkpoint
 
 
 def env_shapes(sim: SimConfig, transforms: TransformsConfig) -> ObsShape:
@@ -55,11 +55,11 @@ class LoadedAgent:
         return make_env(num_envs, sim, self.transforms, seed, device, primers=self.primers)
 
 
-def _stage1(agent: Agent, model: ModelConfig, state: dict, hold_every, file):
+def _stage1(agent: Agent, model: ModelConfig, stage2, state: dict, hold_every, file):
     return agent.actor, [agent.make_primer()], None
 
 
-def _stage1_zero_z(agent: Agent, model: ModelConfig, state: dict, hold_every, file):
+def _stage1_zero_z(agent: Agent, model: ModelConfig, stage2, state: dict, hold_every, file):
     if agent.latent is None:
         raise ValueError(f"agent=stage1_zero_z needs a model with a trajectory latent; this one has "
                          f"model.privileged={model.privileged!r}")
@@ -70,8 +70,7 @@ def _stage1_zero_z(agent: Agent, model: ModelConfig, state: dict, hold_every, fi
     return policy, [agent.make_primer()], None
 
 
-def _stage2(agent: Agent, model: ModelConfig, state: dict, hold_every, file):
-    stage2 = Stage2Config(**state["config"]["stage2"])  # load_agent checked the section
+def _stage2(agent: Agent, model: ModelConfig, stage2: Stage2Config, state: dict, hold_every, file):
     adapter = build_adapter(model, stage2, agent.obs)
     load_weights(adapter, state.get("adapter"), file, "adapter")
     wired = build_stage2_agent(agent, adapter, "z_hat", hold_every or stage2.hold_every)
@@ -123,11 +122,14 @@ STAGE_OF_KIND = {"stage1": 1, "stage1_zero_z": 1, "stage2": 2}
 
 
 def load_agent(checkpoint, kind: str, sim: SimConfig | None = None, hold_every: int | None = None,
-               option: str = "checkpoints", transform_overrides: dict | None = None) -> LoadedAgent:
+               option: str = "checkpoints", transform_overrides: dict | None = None,
+               fits: tuple[dict, dict] | None = None) -> LoadedAgent:
     """The agent of ``kind`` from a checkpoint file or run directory.
 
     ``sim``, when given, is the config it will run on: its sensors must be those it was
-    trained with. ``hold_every`` overrides a stage-2 agent's latent update period;
+    trained with. ``fits``, for training on from it, is (the run's config as builtin types,
+    the structural keys it must share: ``sda.checkpoint.STRUCTURAL``), checked here before
+    any network is built. ``hold_every`` overrides a stage-2 agent's latent update period;
     ``transform_overrides`` (noise settings) its env's transforms. ``option`` names the
     config key that gave the path, in error messages.
     """
@@ -141,6 +143,9 @@ def load_agent(checkpoint, kind: str, sim: SimConfig | None = None, hold_every: 
         hint = "agent=stage2" if stage == 2 else "agent=stage1 or stage1_zero_z"
         raise ValueError(f"{option}={checkpoint}: agent={kind} needs a stage-{STAGE_OF_KIND[kind]} checkpoint; "
                          f"{file} is a stage-{stage} one (use {hint})")
+    if fits is not None:
+        run_config, structural = fits
+        check_compatible(saved, run_config, file, structural)
     model = saved_section(ModelConfig, saved, "model", file)
     transforms = saved_section(TransformsConfig, saved, "transforms", file)
     trained_sim = saved_section(make_config, saved, "env", file)
@@ -148,12 +153,12 @@ def load_agent(checkpoint, kind: str, sim: SimConfig | None = None, hold_every: 
         diffs = config_differences(saved, {"env": dataclasses.asdict(sim)}, SENSOR_SETTINGS)
         if diffs:
             raise ValueError(f"checkpoint {file} was trained with other sensors: " + "; ".join(diffs))
-    if stage == 2:
-        stage2 = saved_section(Stage2Config, saved, "stage2", file)
+    stage2 = saved_section(Stage2Config, saved, "stage2", file) if stage == 2 else None
+    if stage2 is not None:
         transforms = dataclasses.replace(transforms, action_history=stage2.history)
     agent = build_agent(model, env_shapes(trained_sim, transforms))
     load_weights(agent.modules, state["model"], file)
-    policy, primers, adapter = AGENT_KINDS[kind](agent, model, state, hold_every, file)
+    policy, primers, adapter = AGENT_KINDS[kind](agent, model, stage2, state, hold_every, file)
     transforms = dataclasses.replace(transforms, **(transform_overrides or {}))
     return LoadedAgent(kind, policy, primers, transforms, file, saved, agent, adapter)
 

@@ -27,7 +27,7 @@ def target_boxes(hit_id: np.ndarray, target: int = HIT_HUMANOID) -> np.ndarray:
 def _bbox_loop(hit, target):
     """One pass over each image (a dozen small array ops per image cost more than the scan)."""
     n, height, width = hit.shape
-    out = np.zeros((n, 5), dtype=np.float32)
+    out = np.zeros((n, BOX_SIZE), dtype=np.float32)
     for i in range(n):
         x1, y1, x2, y2 = width, height, -1, -1
         for r in range(height):

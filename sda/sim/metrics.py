@@ -32,6 +32,7 @@ import math
 
 import numpy as np
 
+PAPER_METRICS = ("S", "SPS", "F", "CR", "ES")  # the paper's Table 1 columns (CR: lower is better)
 METRIC_NAMES = ("S", "SPS", "F", "CR", "BYR", "TD", "FD", "ES",
                 "first_encounter_step", "oracle_steps", "follow_steps", "episode_steps")
 

@@ -28,8 +28,9 @@ from sda.checkpoint import claim_run_dir, refuse_full_disk, resume_wanted
 from sda.config import apply_threads, launcher_jobs, register_configs, train_config
 from sda.resources import config_dirs
 from sda.train.distributed import close, init_ranks, same_on_all_ranks
+from sda.train.interruption import EXIT_INTERRUPTED, TrainingInterrupted
 from sda.train.logs import RunLogger, write_run_info
-from sda.train.segments import EXIT_INTERRUPTED, TrainingInterrupted, run_training
+from sda.train.segments import run_training
 from sda.train.stage1 import Stage1Trainer
 from sda.train.stage2 import Stage2Trainer
 

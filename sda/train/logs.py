@@ -21,7 +21,10 @@ from pathlib import Path
 import imageio.v2 as imageio
 import numpy as np
 import torch
+from tensordict import TensorDict
 from torchrl.record.loggers import CSVLogger
+
+from sda.sim.metrics import PAPER_METRICS
 
 log = logging.getLogger(__name__)
 WANDB_ID_FILE = "wandb_run_id.txt"
@@ -147,3 +150,21 @@ def write_run_info(out_dir: Path, device: str, threads: int):
     info = {"machine": machine_description(device), "threads": threads, "device": str(device),
             "torch": torch.__version__, "python": platform.python_version()}
     (Path(out_dir) / "run_info.json").write_text(json.dumps(info, indent=2))
+
+
+EPISODE_METRICS = (*PAPER_METRICS, "first_encounter_step", "FD")  # logged as episode/NAME
+
+
+def episode_stats(data: TensorDict) -> dict:
+    """The mean return, count and metrics of the episodes that ended in a collected batch
+    (stochastic actions: the training curve, not the held-out one); {} when none ended."""
+    done = data["next", "done"].squeeze(-1)
+    if not done.any():
+        return {}
+    stats = {"episode/return": data["next", "episode_reward"][done].mean().item(), "episode/count": float(done.sum())}
+    for key in EPISODE_METRICS:
+        values = data["next", "episode_metrics", key][done]
+        values = values[~torch.isnan(values)]
+        if len(values):
+            stats[f"episode/{key}"] = values.mean().item()
+    return stats

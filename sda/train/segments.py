@@ -8,12 +8,11 @@ exactly the curve of an uninterrupted one (the price: episodes are truncated at 
 ends, which GAE treats as truncation, not termination); the ``overlapped`` and
 ``distributed`` collectors cannot be reseeded mid-run and give that exactness up.
 
-SIGTERM, SIGINT and SIGUSR1 (what SLURM sends before it ends or requeues a job) stop a
-run at the next batch boundary: it writes a checkpoint there and exits with
-``EXIT_INTERRUPTED`` (75). With the sync collector in one process that checkpoint also
-keeps the env's state and the collector's carried tensordict (a ``.run`` sidecar), so a
-resumed run goes on mid-segment exactly as if it had never stopped; otherwise the rest of
-that segment is collected from a fresh seed. A second signal stops at once.
+A stop signal ends a run at a batch boundary with a checkpoint (``interruption``); with
+the sync collector in one process it keeps the env state, so a resumed run goes on
+mid-segment exactly, otherwise the rest of that segment is collected from a fresh seed.
+The collectors are built in ``collectors``, the held-out evaluation is a segment-end hook
+(``heldout``), the batch phase times come from ``timing``.
 
 A stage fills in ``make_env_factory``, ``policy``, ``train_batch`` and the trainable state.
 """
@@ -24,198 +23,30 @@ import contextlib
 import functools
 import logging
 import math
-import signal
-import socket
 import time
 from pathlib import Path
 
-import numpy as np
 import torch
 from tensordict import TensorDict
-from torchrl.collectors import Collector, MultiAsyncCollector, MultiSyncCollector
-from torchrl.collectors.distributed import DistributedCollector
-from torchrl.weight_update import SharedMemWeightSyncScheme
 from tqdm import tqdm
 
 from sda.checkpoint import STRUCTURAL, Checkpoints, check_compatible, read_sidecar
-from sda.config import COLLECTOR_NAMES, PPOConfig, TrainConfig
-from sda.envs.evaluation import evaluate_policy
-from sda.envs.recording import paint_frames, record_policy_episode
+from sda.config import TrainConfig
+from sda.train.collectors import build_collector
 from sda.train.distributed import Ranks, any_rank, check_in_sync
+from sda.train.heldout import HeldoutEvaluation
+from sda.train.interruption import (
+    RUN_STATE,
+    StopSignals,
+    TrainingInterrupted,
+    capture_run_state,
+    load_run_state,
+    restore_run_state,
+)
 from sda.train.logs import RunLogger
 from sda.train.timing import PhaseClock
 
 log = logging.getLogger(__name__)
-
-EXIT_INTERRUPTED = 75  # sysexits' EX_TEMPFAIL: "try again"; a requeued job resumes
-STOP_SIGNALS = (signal.SIGTERM, signal.SIGINT, signal.SIGUSR1)
-RUN_STATE = ".run"  # the sidecar of an interrupted run's env state
-
-
-def load_run_state(path: Path) -> dict:
-    """An interrupted run's ``.run`` sidecar: tensors and plain data, read with
-    ``weights_only=True`` (a file holding anything else, such as a pickled object whose
-    unpickling would run code, is refused, naming the file)."""
-    try:
-        state = torch.load(path, map_location="cpu", weights_only=True)
-    except Exception as err:  # noqa: BLE001 - anything but tensors and plain data
-        raise ValueError(f"{path} is not an SDA run-state file (torch.load with weights_only=True failed: "
-                         f"{type(err).__name__}): it is not read. Resume from an earlier checkpoint of the run "
-                         "(move this checkpoint and its sidecars away)") from None
-    if not isinstance(state, dict) or not {"env", "carrier", "carrier_shape", "torch_rng"} <= set(state):
-        raise ValueError(f"{path} is not an SDA run-state file (it lacks the env, carrier and rng state): it is "
-                         "not read. Resume from an earlier checkpoint of the run (move this checkpoint and its "
-                         "sidecars away)")
-    return state
-
-
-class TrainingInterrupted(Exception):
-    """A stop signal ended the run after it wrote a checkpoint; resume continues it."""
-
-    def __init__(self, signal_name: str, checkpoint: Path | None):
-        super().__init__(f"{signal_name}: stopped at a batch boundary after writing {checkpoint}; "
-                         "continue with resume=true (or resume=auto)")
-        self.checkpoint = checkpoint
-
-
-class StopSignals:
-    """Catch the stop signals while a run trains: the first one asks the loop to stop at
-    the next batch boundary (``requested`` names it), a second one stops at once."""
-
-    def __init__(self):
-        self.requested: str | None = None
-        self._previous: dict = {}
-
-    def _handle(self, signum, frame):
-        name = signal.Signals(signum).name
-        if self.requested is not None:
-            raise KeyboardInterrupt(f"{name} again: stopping at once, without a checkpoint")
-        self.requested = name
-        log.warning("%s: writing a checkpoint at the next batch boundary, then stopping (send it again to stop "
-                    "at once)", name)
-
-    def __enter__(self):
-        try:
-            self._previous = {sig: signal.signal(sig, self._handle) for sig in STOP_SIGNALS}
-        except ValueError:  # not the main thread (a launcher's worker thread): the default handlers stay
-            log.warning("stop signals cannot be caught outside the main thread; a signal stops this run at once")
-        return self
-
-    def __exit__(self, *exc):
-        for sig, handler in self._previous.items():
-            signal.signal(sig, handler)
-
-EPISODE_METRICS = ("S", "SPS", "F", "CR", "ES", "first_encounter_step", "FD")
-HELDOUT_METRICS = ("S", "SPS", "F", "CR", "ES", "first_encounter_step")  # logged as heldout/NAME
-
-
-def sync_collector(make_env, seeds: list[int], policy, frames_per_batch: int, device, collection: PPOConfig):
-    return Collector(make_env(seed=seeds[0]), policy, frames_per_batch=frames_per_batch, total_frames=-1,
-                     device=device)
-
-
-def multi_sync_collector(make_env, seeds: list[int], policy, frames_per_batch: int, device, collection: PPOConfig):
-    # atomic: workers act with the weights of the last update_policy_weights_(), never a mix.
-    # Threads: TorchRL would leave the learner max(1, threads - workers), 1 on 2 cores, but
-    # workers and learner take turns (sync), so each side gets the cores while it works.
-    threads = torch.get_num_threads()
-    return MultiSyncCollector([functools.partial(make_env, seed=s) for s in seeds], policy,
-                              frames_per_batch=frames_per_batch, total_frames=-1, device=device, cat_results=0,
-                              weight_sync_schemes={"policy": SharedMemWeightSyncScheme(atomic=True)},
-                              num_threads=threads, num_sub_threads=max(threads // len(seeds), 1))
-
-
-class OverlappedCollector(MultiAsyncCollector):
-    """TorchRL's ``MultiAsyncCollector``: the workers collect the next batch while the
-    learner trains on this one, so on 2 cores collection and training overlap instead of
-    taking turns. Each batch joins one yield per worker, [workers x envs, steps] like
-    the other collectors, so PPO's batches are the same size.
-
-    The price, as in APPO or Sample Factory: a batch is collected with the weights of
-    one or two updates before (the worker takes new weights between two policy steps,
-    wherever it is in its rollout), so PPO's ratio corrects for a slightly older
-    behaviour policy, and when the weights land depends on timing. The workers' episodes
-    also run on across segments (reseeding would discard the batch in flight), so resume
-    is not bit-exact, and two runs of the same seed differ."""
-
-    def iterator(self):
-        pending = []
-        for data in super().iterator():
-            pending.append(data)
-            if len(pending) == self.num_workers:
-                yield torch.cat(pending, 0)
-                pending = []
-
-    def set_seed(self, seed: int, static_seed: bool = False) -> int:
-        return seed if self.running else super().set_seed(seed, static_seed)
-
-    def reset(self, reset_idx=None):
-        if not self.running:  # only before the first batch: then no batch is in flight
-            super().reset(reset_idx)
-
-
-def overlapped_collector(make_env, seeds: list[int], policy, frames_per_batch: int, device,
-                         collection: PPOConfig):
-    """Worker processes of one thread each; the learner keeps the rest of the cores
-    (measured on 2 cores: a learner of 2 threads beside the worker trains 1.5x slower,
-    its threads spinning against the worker's)."""
-    threads = max(torch.get_num_threads() - len(seeds), 1)
-    return OverlappedCollector([functools.partial(make_env, seed=s) for s in seeds], policy,
-                               frames_per_batch=frames_per_batch // len(seeds), total_frames=-1, device=device,
-                               weight_sync_schemes={"policy": SharedMemWeightSyncScheme(atomic=True)},
-                               num_threads=threads, num_sub_threads=1)
-
-
-def threaded_env(make_env, threads: int, seed: int):
-    """Build an env in a collector worker, first giving the worker its share of the cores:
-    torch's default (every core) in each of the workers and the learner thrashes the
-    machine (measured: 2 workers on 2 cores ran 4x slower)."""
-    torch.set_num_threads(threads)
-    return make_env(seed=seed)
-
-
-class FlatDistributedCollector(DistributedCollector):
-    """TorchRL's ``DistributedCollector`` in sync mode, its batches reshaped from
-    [workers, envs, steps] to [workers x envs, steps], the layout of the other collectors.
-
-    TorchRL 0.15's worker cannot be reseeded (its "seeding" instruction fails to parse
-    the seed) or reset remotely, so each worker keeps the env seed it was built with and
-    its episodes run on across segments: resume is not bit-exact with this collector."""
-
-    def iterator(self):
-        for data in super().iterator():
-            yield data.flatten(0, 1)
-
-    def set_seed(self, seed: int, static_seed: bool = False) -> int:
-        return seed
-
-    def reset(self, reset_idx=None):
-        pass
-
-
-def distributed_collector(make_env, seeds: list[int], policy, frames_per_batch: int, device, collection: PPOConfig):
-    """Workers started by ``collection.launcher``: "mp" on this machine (they share its
-    cores with the learner), "submitit" as SLURM jobs with ``collection.slurm``."""
-    local = collection.launcher == "mp"
-    threads = max(torch.get_num_threads() // len(seeds), 1) if local else torch.get_num_threads()
-    return FlatDistributedCollector(
-        [functools.partial(threaded_env, make_env, threads, s) for s in seeds], policy,
-        frames_per_batch=frames_per_batch, total_frames=frames_per_batch * 10**12,  # endless: -1 never iterates
-        device=device, sync=True, launcher=collection.launcher, slurm_kwargs=dict(collection.slurm) or None,
-        tcp_port=free_port(), collector_class=Collector, backend="gloo")
-
-
-def free_port() -> int:
-    """A TCP port free on this machine now, for the learner's rendezvous with its workers."""
-    with socket.socket() as sock:
-        sock.bind(("", 0))
-        return sock.getsockname()[1]
-
-
-# algo.collector -> how to build it from an env factory, one env seed per worker.
-COLLECTORS = {"sync": sync_collector, "multi_sync": multi_sync_collector, "overlapped": overlapped_collector,
-              "distributed": distributed_collector}
-assert set(COLLECTORS) == set(COLLECTOR_NAMES)
 
 
 def segment_seed(seed: int, segment: int) -> int:
@@ -225,8 +56,8 @@ def segment_seed(seed: int, segment: int) -> int:
 class SegmentedTrainer:
     newest_only_sidecars: tuple[str, ...] = ()  # sidecars too large to keep beside every checkpoint
 
-    def __init__(self, cfg: TrainConfig, out_dir: Path, logger: RunLogger, collection: PPOConfig = PPOConfig(),
-                 ranks: Ranks = Ranks()):
+    def __init__(self, cfg: TrainConfig, out_dir: Path, logger: RunLogger, ranks: Ranks = Ranks()):
+        collection = cfg.algo  # stage 2 too: its config refuses any collector but sync, one worker
         if collection.collector == "distributed" and ranks.world > 1:
             raise ValueError("algo.collector=distributed under torchrun: choose one way to scale, DD-PPO ranks "
                              "(torchrun) or distributed collection workers for one learner, not both")
@@ -249,6 +80,8 @@ class SegmentedTrainer:
         total, per_segment = cfg.batches
         self.total_batches = max(total // ranks.world, 1)  # batches per rank
         self.segment_batches = max(per_segment // ranks.world, 1)
+        self.batch_frames = self.frames_per_batch * ranks.world  # frames one batch adds, all ranks together
+        self.total_frames = self.total_batches * self.batch_frames  # total_frames after rounding to whole batches
 
     # -------------------------------------------------------------- to fill in
     policy = None  # the collector's policy module
@@ -283,6 +116,18 @@ class SegmentedTrainer:
     def load_sidecars(self, checkpoint: Path, state: dict):
         """Read what ``checkpoint_sidecars`` wrote beside a checkpoint being resumed."""
 
+    def timed(self, section: str):
+        """A ``with`` block timed as one section of this batch's update (``PhaseClock``);
+        outside the training loop (no clock), untimed."""
+        return self.phases.section(section) if self.phases is not None else contextlib.nullcontext()
+
+    def segment_end_hooks(self) -> list:
+        """What runs after each segment, before its checkpoint, as ``hook(segment_start,
+        frames)``: the held-out evaluation (and its video) on rank 0."""
+        if not (self.cfg.eval_every and self.ranks.main):
+            return []
+        return [HeldoutEvaluation(self.cfg, self.make_env_factory, self.eval_policy, self.logger)]
+
     # ----------------------------------------------------------------- state
     def state_dict(self) -> dict:
         return {**self.trainable_state(), "frames": self.frames, "segment": self.segment,
@@ -316,10 +161,9 @@ class SegmentedTrainer:
                  f", batch {self.batch_in_segment} of segment {self.segment}" if self.batch_in_segment else "")
 
     def resume_finalized(self, path: Path, frames: int):
-        total_frames = self.total_batches * self.frames_per_batch * self.ranks.world
-        if frames < total_frames:
+        if frames < self.total_frames:
             raise ValueError(f"{path} is the finalized end of a run at {frames} frames (no optimiser state), and "
-                             f"total_frames asks for {total_frames}: train on from it in a fresh directory with "
+                             f"total_frames asks for {self.total_frames}: train on from it in a fresh directory with "
                              f"init_from={self.out_dir}")
         self.frames = frames
         log.info("%s is the finalized end of this run (%d frames): nothing left to train", path, frames)
@@ -329,8 +173,7 @@ class SegmentedTrainer:
         """The run's collector: built once, reseeded at every segment (``start_segment``)."""
         make = self.make_env_factory()
         seeds = [self.rank_seed() + w for w in range(self.collection.workers)]
-        return COLLECTORS[self.collection.collector](make, seeds, self.policy, self.frames_per_batch, self.device,
-                                                     self.collection)
+        return build_collector(make, seeds, self.policy, self.frames_per_batch, self.device, self.collection)
 
     def rank_seed(self) -> int:
         """The seed of this segment on this rank: ranks collect different episodes."""
@@ -342,9 +185,7 @@ class SegmentedTrainer:
         mid-segment, the interrupted run's env state continues it instead; without one
         (other collectors, several ranks) the rest of the segment gets a seed of its own."""
         if self.batch_in_segment and self.run_state is not None:
-            collector.env.load_run_state(self.run_state["env"])
-            collector._carrier = TensorDict(self.run_state["carrier"], batch_size=self.run_state["carrier_shape"])
-            torch.set_rng_state(self.run_state["torch_rng"])
+            restore_run_state(collector, self.run_state)
             self.run_state = None
             return
         seed = self.rank_seed() + 7_919 * self.batch_in_segment
@@ -361,13 +202,11 @@ class SegmentedTrainer:
         state = {**self.state_dict(), "batch_in_segment": self.batch_in_segment, "interrupted": signal_name}
         sidecars = self.checkpoint_sidecars()
         if self.keeps_run_state():
-            run_state = {"env": collector.env.run_state(), "carrier": collector._carrier.to_dict(),
-                         "carrier_shape": list(collector._carrier.batch_size), "torch_rng": torch.get_rng_state()}
-            sidecars[RUN_STATE] = functools.partial(torch.save, run_state)
+            sidecars[RUN_STATE] = functools.partial(torch.save, capture_run_state(collector))
         return self.checkpoints.save(state, self.frames, sidecars)
 
     def train(self):
-        total_frames = self.total_batches * self.frames_per_batch * self.ranks.world
+        total_frames = self.total_frames
         if self.frames >= total_frames:
             return
         bar = tqdm(total=total_frames, initial=self.frames, unit="frames", disable=not self.logger.progress,
@@ -378,11 +217,12 @@ class SegmentedTrainer:
             cleanup.callback(collector.shutdown)
             self.phases = PhaseClock(self.policy, collector)
             cleanup.callback(self.phases.close)
+            hooks = self.segment_end_hooks()
             batches = iter(collector)
             while self.frames < total_frames:
-                segment_start = self.frames - self.batch_in_segment * self.frames_per_batch * self.ranks.world
+                segment_start = self.frames - self.batch_in_segment * self.batch_frames
                 self.start_segment(collector)
-                done = self.frames // (self.frames_per_batch * self.ranks.world)
+                done = self.frames // self.batch_frames
                 todo = min(self.segment_batches - self.batch_in_segment, self.total_batches - done)
                 for i in range(todo):
                     self.phases.start()
@@ -397,48 +237,12 @@ class SegmentedTrainer:
                 self.batch_in_segment = 0
                 self.segment += 1
                 self.on_segment_end()
-                if self.evaluation_due(segment_start):
-                    self.log_heldout_evaluation()
+                for hook in hooks:
+                    hook(segment_start, self.frames)
                 check_in_sync(self.synced_module(), self.ranks)
                 path = self.save_segment_end() if self.ranks.main else None
                 if any_rank(stop.requested is not None, self.ranks) and self.frames < total_frames:
                     self.stop_here(path, stop.requested)
-
-    def evaluation_due(self, segment_start_frames: int) -> bool:
-        """Whether this segment crossed a multiple of ``eval_every`` (on rank 0 only)."""
-        every = self.cfg.eval_every
-        return bool(every) and self.ranks.main and self.frames // every > segment_start_frames // every
-
-    def log_heldout_evaluation(self):
-        """The policy, deterministic, on val-split episodes 0..eval_episodes-1 through the
-        evaluation's own loop (``evaluate_policy``): the means of S, SPS, F, CR, ES and the
-        first-encounter step as ``heldout/*``, and its cost as ``time/eval_s``."""
-        started = time.perf_counter()
-        episodes = self.cfg.eval_episodes
-        env = self.make_env_factory(split="val", num_envs=episodes)(seed=0)
-        try:
-            rows = evaluate_policy(env, self.eval_policy, range(episodes))
-        finally:
-            env.close()
-        stats = {f"heldout/{k}": float(np.nanmean([r[k] for r in rows])) for k in HELDOUT_METRICS}
-        if self.cfg.eval_video_steps:
-            self.log_heldout_video()
-        stats["time/eval_s"] = time.perf_counter() - started
-        self.logger.log(stats, self.frames)
-        log.info("held-out evaluation at %d frames: %s", self.frames,
-                 ", ".join(f"{k.split('/')[1]} {v:.3f}" for k, v in stats.items()))
-
-    def log_heldout_video(self):
-        """The first ``eval_video_steps`` steps of val episode 0, every 5th step drawn top-down."""
-        env = self.make_env_factory(split="val", num_envs=1)(seed=0)
-        try:
-            scene, frames = record_policy_episode(env, self.eval_policy, 0, every=5,
-                                                  max_steps=self.cfg.eval_video_steps)
-        finally:
-            env.close()
-        sim = self.cfg.env
-        self.logger.log_video("heldout/episode0", paint_frames(scene, frames, sim.hfov_deg, sim.max_depth),
-                              self.frames)
 
     def save_segment_end(self) -> Path:
         state = self.state_dict()
@@ -469,20 +273,6 @@ class SegmentedTrainer:
         self.last_return = stats.get("episode/return", self.last_return)
         shown = "-" if math.isnan(self.last_return) else f"{self.last_return:.1f}"
         bar.set_postfix(fps=f"{stats['time/frames_per_s']:.0f}", ret=shown)
-
-    @staticmethod
-    def episode_stats(data: TensorDict) -> dict:
-        done = data["next", "done"].squeeze(-1)
-        if not done.any():
-            return {}
-        stats = {"episode/return": data["next", "episode_reward"][done].mean().item(),
-                 "episode/count": float(done.sum())}
-        for key in EPISODE_METRICS:
-            values = data["next", "episode_metrics", key][done]
-            values = values[~torch.isnan(values)]
-            if len(values):
-                stats[f"episode/{key}"] = values.mean().item()
-        return stats
 
 
 def run_training(trainer: SegmentedTrainer, resume: bool) -> SegmentedTrainer:

@@ -19,12 +19,12 @@ from torchrl.modules import set_recurrent_mode
 from torchrl.objectives import ClipPPOLoss
 from torchrl.objectives.value import GAE
 
-from sda.checkpoint import STRUCTURAL, check_compatible
+from sda.checkpoint import STRUCTURAL
 from sda.config import TrainConfig
 from sda.models.loading import env_shapes, load_agent, load_weights
 from sda.models.policy import build_agent, proximity_loss
 from sda.train.distributed import Ranks, average_gradients
-from sda.train.logs import RunLogger
+from sda.train.logs import RunLogger, episode_stats
 from sda.train.segments import SegmentedTrainer
 from sda.transforms.stack import make_env
 
@@ -70,14 +70,13 @@ def policy_stats(data: TensorDict) -> dict:
 
 class Stage1Trainer(SegmentedTrainer):
     def __init__(self, cfg: TrainConfig, out_dir: Path, logger: RunLogger, ranks: Ranks = Ranks()):
+        super().__init__(cfg, out_dir, logger, ranks)
         algo = cfg.algo
-        super().__init__(cfg, out_dir, logger, algo, ranks)
         self.sim, self.transforms, self.model_cfg, self.algo = cfg.env, cfg.transforms, cfg.model, algo
         torch.manual_seed(cfg.seed)
         self.agent = build_agent(cfg.model, env_shapes(cfg.env, cfg.transforms))
         if cfg.init_from:  # fine-tuning: another run's weights, a fresh optimiser and frame count
-            start = load_agent(cfg.init_from, "stage1", option="init_from")
-            check_compatible(start.config, cfg.to_dict(), start.checkpoint, STRUCTURAL)
+            start = load_agent(cfg.init_from, "stage1", option="init_from", fits=(cfg.to_dict(), STRUCTURAL))
             self.agent.modules.load_state_dict(start.stage1.modules.state_dict())
         self.agent.modules.to(self.device)
         # The collector's policy also runs the critic's head on the "embed" the actor just
@@ -118,10 +117,10 @@ class Stage1Trainer(SegmentedTrainer):
     def train_batch(self, data: TensorDict, bar, collect_seconds: float):
         start = time.perf_counter()
         algo = self.algo
-        stats = self.episode_stats(data)
+        stats = episode_stats(data)
         sums: dict = {}
         # Advantages once per batch (as DD-PPO does), from the values of collection.
-        with torch.no_grad():
+        with torch.no_grad(), self.timed("advantages"):
             data["next", "state_value"] = next_values(data, self.agent.critic)
             data = self.gae(data)
         stats.update(policy_stats(data))
@@ -138,19 +137,22 @@ class Stage1Trainer(SegmentedTrainer):
     def update(self, batch: TensorDict, sums: dict):
         algo = self.algo
         if algo.anneal_lr:
-            frac = 1.0 - self.frames / (self.total_batches * algo.frames_per_batch * self.ranks.world)
+            frac = 1.0 - self.frames / self.total_frames
             for group in self.optim.param_groups:
                 group["lr"] = algo.lr * max(frac, 0.0)
-        total, out = self.minibatch_loss(batch)
+        with self.timed("loss"):
+            total, out = self.minibatch_loss(batch)
         if not torch.isfinite(total):
             last = self.checkpoints.latest()
             raise FloatingPointError(f"PPO loss became {total.item()} at {self.frames} frames; stopping. "
                                      f"The last good checkpoint is {last or 'none (no segment finished)'}")
         self.optim.zero_grad()
-        total.backward()
-        average_gradients(self.agent.modules.parameters(), self.ranks)  # DD-PPO
-        torch.nn.utils.clip_grad_norm_(self.agent.modules.parameters(), algo.max_grad_norm)
-        self.optim.step()
+        with self.timed("backward"):
+            total.backward()
+        with self.timed("optimiser"):
+            average_gradients(self.agent.modules.parameters(), self.ranks)  # DD-PPO
+            torch.nn.utils.clip_grad_norm_(self.agent.modules.parameters(), algo.max_grad_norm)
+            self.optim.step()
         for key in LOSS_KEYS:
             if key in out.keys():
                 sums[key] = sums.get(key, 0.0) + out[key].detach().mean().item()

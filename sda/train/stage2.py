@@ -27,13 +27,13 @@ from tensordict import TensorDict
 from torch import nn
 from torchrl.data import LazyMemmapStorage, TensorDictReplayBuffer
 
-from sda.checkpoint import STAGE2_STRUCTURAL, STRUCTURAL, check_compatible, free_mib, read_sidecar
+from sda.checkpoint import STAGE2_STRUCTURAL, STRUCTURAL, free_mib, read_sidecar
 from sda.config import TrainConfig
 from sda.models.config import LATENT_LOSSES
 from sda.models.loading import load_agent
 from sda.models.stage2 import AdapterInput, build_adapter, build_stage2_agent, replay_sample_bytes
 from sda.train.distributed import Ranks, average_gradients
-from sda.train.logs import RunLogger
+from sda.train.logs import RunLogger, episode_stats
 from sda.train.segments import SegmentedTrainer
 from sda.transforms.stack import make_env
 
@@ -65,15 +65,14 @@ class Stage2Trainer(SegmentedTrainer):
         stage2 = cfg.stage2
         # What this run builds, stored in its checkpoints: the env gains the adapter's action history.
         cfg = dataclasses.replace(cfg, transforms=dataclasses.replace(cfg.transforms, action_history=stage2.history))
-        super().__init__(cfg, out_dir, logger, ranks=ranks)
+        super().__init__(cfg, out_dir, logger, ranks)
         self.sim, self.model_cfg, self.stage2, self.transforms = cfg.env, cfg.model, stage2, cfg.transforms
         torch.manual_seed(cfg.seed)
         if cfg.init_from:  # fine-tuning a stage-2 run: its frozen policy and its adapter
-            loaded = load_agent(cfg.init_from, "stage2", option="init_from")
-            check_compatible(loaded.config, cfg.to_dict(), loaded.checkpoint, STAGE2_STRUCTURAL)
+            loaded = load_agent(cfg.init_from, "stage2", option="init_from", fits=(cfg.to_dict(), STAGE2_STRUCTURAL))
         else:
-            loaded = load_agent(cfg.stage1_checkpoint, "stage1", option="stage1_checkpoint")
-            check_compatible(loaded.config, cfg.to_dict(), loaded.checkpoint, STRUCTURAL)
+            loaded = load_agent(cfg.stage1_checkpoint, "stage1", option="stage1_checkpoint",
+                                fits=(cfg.to_dict(), STRUCTURAL))
         self.stage1 = loaded.stage1
         self.stage1.modules.to(self.device)
         self.adapter = build_adapter(cfg.model, stage2, self.stage1.obs).to(self.device)
@@ -152,7 +151,7 @@ class Stage2Trainer(SegmentedTrainer):
 
     def train_batch(self, data: TensorDict, bar, collect_seconds: float):
         start = time.perf_counter()
-        stats = self.episode_stats(data)
+        stats = episode_stats(data)
         self.buffer.extend(self.samples(data).cpu())
         sums = dict.fromkeys(("mse", "relative", "cosine"), 0.0)
         for _ in range(self.stage2.updates_per_batch):

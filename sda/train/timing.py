@@ -6,12 +6,16 @@ collect (the collector's whole batch) = simulate (inside ``SocialNavSim.step`` a
 TensorDict copies, the collector's own bookkeeping); update is everything after the batch
 arrived (advantages, the PPO or adapter updates, logging). Simulate and infer are counted
 where the collector runs in this process (``algo.collector=sync``); with worker processes
-only collect and update are logged.
+only collect and update are logged. Within the update, a trainer times its own sections
+(``PhaseClock.section``: stage 1's advantages, loss, backward and optimiser), logged as
+``time/update_<section>_ms``.
 """
 
 from __future__ import annotations
 
+import contextlib
 import time
+from collections import defaultdict
 
 from torch import nn
 
@@ -29,6 +33,7 @@ class PhaseClock:
         env = base_env(env) if env is not None else None
         self.env = env if hasattr(env, "sim_seconds") else None
         self.infer = 0.0
+        self.sections: dict[str, float] = defaultdict(float)
         self._started = 0.0
         self._sim_at = self.env.sim_seconds if self.env is not None else 0.0
         self.hooks = [policy.register_forward_pre_hook(self._start), policy.register_forward_hook(self._stop)]
@@ -36,6 +41,7 @@ class PhaseClock:
     def start(self):
         """A batch's collection begins now."""
         self.infer = 0.0
+        self.sections.clear()
         if self.env is not None:
             self._sim_at = self.env.sim_seconds
 
@@ -45,8 +51,18 @@ class PhaseClock:
     def _stop(self, *args):
         self.infer += time.perf_counter() - self._started
 
+    @contextlib.contextmanager
+    def section(self, name: str):
+        """Add the time inside the ``with`` block to the update's section ``name``."""
+        started = time.perf_counter()
+        try:
+            yield
+        finally:
+            self.sections[name] += time.perf_counter() - started
+
     def batch(self, collect_seconds: float, update_seconds: float) -> dict:
         out = {"time/collect_ms": 1000 * collect_seconds, "time/update_ms": 1000 * update_seconds}
+        out |= {f"time/update_{name}_ms": 1000 * seconds for name, seconds in self.sections.items()}
         if self.env is not None:
             simulate = self.env.sim_seconds - self._sim_at
             out |= {"time/simulate_ms": 1000 * simulate, "time/infer_ms": 1000 * self.infer,

@@ -2,9 +2,9 @@
 under ``results/tables/``, our numbers beside the paper's, and for every row a paired test
 against the table's reference row over the same test episodes.
 
-    python -m sda.eval.paper_tables status      # each row: its run's frames, its evaluation
-    python -m sda.eval.paper_tables evaluate    # evaluate every finished run not yet evaluated
-    python -m sda.eval.paper_tables write       # regenerate every table from the evaluations
+    python -m study.paper_tables status      # each row: its run's frames, its evaluation
+    python -m study.paper_tables evaluate    # evaluate every finished run not yet evaluated
+    python -m study.paper_tables write       # regenerate every table from the evaluations
 
 Every row is seed 0 of a run on ``env=search`` (stage-1 rows with the trajectory in the
 robot's frame), evaluated on the study's 100 test episodes with deterministic actions, at
@@ -30,9 +30,9 @@ from sda.eval.compute import training_seconds
 from sda.eval.paired import paired_rows, read_episodes
 from sda.eval.runner import STUDY_PROTOCOL, evaluate_with
 from sda.models.loading import trained_sensors
+from sda.sim.metrics import PAPER_METRICS
 
 EPISODES = 100  # the study's test episodes 0..99
-METRICS = ("S", "SPS", "F", "CR", "ES")  # the paper's columns; CR: lower is better
 ALPHA = 0.05
 
 
@@ -90,7 +90,7 @@ def evaluated_row(label: str, run: str, agent: str, overrides: tuple[str, ...], 
 
 
 def paper(s, sps, f, cr, es) -> dict:
-    return dict(zip(METRICS, (s, sps, f, cr, es)))
+    return dict(zip(PAPER_METRICS, (s, sps, f, cr, es)))
 
 
 BUDGET = 1_024_000
@@ -320,7 +320,7 @@ TABLES = {
 
 
 def root() -> Path:
-    return Path(__file__).resolve().parents[2]
+    return Path(__file__).resolve().parents[1]
 
 
 def evaluated(row: Row, base: Path) -> bool:
@@ -406,17 +406,17 @@ def render(table: Table, base: Path) -> str:
     reference = by_label[table.reference]
     lines = [f"### {table.title}", "",
              f"Seed 0 of each row, {budget_words(table)}, {table.setup}. {paper_words(table)} "
-             "Regenerate: `python -m sda.eval.paper_tables write`.", "",
-             "| row | " + " | ".join(METRICS) + " |", "|---|" + "---|" * len(METRICS)]
+             "Regenerate: `python -m study.paper_tables write`.", "",
+             "| row | " + " | ".join(PAPER_METRICS) + " |", "|---|" + "---|" * len(PAPER_METRICS)]
     tests = []
     for row in table.rows:
         if not evaluated(row, base):
-            lines.append(f"| {row.label} | " + " | ".join(cell(None, paper_of(row, m)) for m in METRICS) + " |")
-            tests.append(f"| {row.label} | not run yet |" + " |" * (len(METRICS) - 1))
+            lines.append(f"| {row.label} | " + " | ".join(cell(None, paper_of(row, m)) for m in PAPER_METRICS) + " |")
+            tests.append(f"| {row.label} | not run yet |" + " |" * (len(PAPER_METRICS) - 1))
             continue
         episodes = episodes_of(row, base)
-        means = {m: sum(e[m] for e in episodes.values()) / len(episodes) for m in METRICS}
-        lines.append(f"| {row.label} | " + " | ".join(cell(means[m], paper_of(row, m)) for m in METRICS) + " |")
+        means = {m: sum(e[m] for e in episodes.values()) / len(episodes) for m in PAPER_METRICS}
+        lines.append(f"| {row.label} | " + " | ".join(cell(means[m], paper_of(row, m)) for m in PAPER_METRICS) + " |")
         versus = by_label[row.versus or table.reference]
         if row is versus or not evaluated(versus, base):
             continue
@@ -425,11 +425,11 @@ def render(table: Table, base: Path) -> str:
         except ValueError as err:
             raise ValueError(f"table {table.title!r}: row {row.label!r} against {versus.label!r}: {err}") from None
         label = row.label if versus is reference else f"{row.label} vs {versus.label}"
-        tests.append(f"| {label} | " + " | ".join(test_cell(paired[m], row, versus, m) for m in METRICS) + " |")
+        tests.append(f"| {label} | " + " | ".join(test_cell(paired[m], row, versus, m) for m in PAPER_METRICS) + " |")
     differences = "difference, the paper's difference, p" if has_paper(table) else "difference, p"
     lines += ["", f"Paired t-tests against {reference.label} (or the row named) over the same episodes "
               f"({differences}; CR is better when lower):", "",
-              "| row | " + " | ".join(METRICS) + " |", "|---|" + "---|" * len(METRICS), *tests]
+              "| row | " + " | ".join(PAPER_METRICS) + " |", "|---|" + "---|" * len(PAPER_METRICS), *tests]
     trained = {}  # run -> the first row evaluating it (a run evaluated at several snapshots is listed once)
     for row in table.rows:
         if row.run.startswith(TABLE_RUNS) and evaluated(row, base):
@@ -480,7 +480,7 @@ def write(base: Path, out: Path | None = None) -> list[Path]:
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(prog="python -m sda.eval.paper_tables", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m study.paper_tables", description=__doc__.split("\n\n")[0])
     parser.add_argument("command", choices=("status", "evaluate", "write"))
     parser.add_argument("--tables", default=",".join(TABLES), help=f"comma-separated, of {list(TABLES)}")
     args = parser.parse_args(argv)

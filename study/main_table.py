@@ -6,10 +6,10 @@ against each row and the paper's Table 1 beside it (written to
 
     python train.py -m +sweep=study hydra/launcher=local resume=auto   # train stage 1 (stop and restart at will)
     python train.py -m +sweep=study_stage2 resume=auto                 # then stage 2 on each SDA run
-    python -m sda.eval.study              # evaluates what is new, keeps the rest
-    python -m sda.eval.study --redo       # evaluates every row again
-    python -m sda.eval.study --episodes 20 env.max_steps=500   # a quick look, in outputs/
-    python -m sda.eval.study --budget     # seed 0 of each row at every snapshot, paired tests
+    python -m study.main_table              # evaluates what is new, keeps the rest
+    python -m study.main_table --redo       # evaluates every row again
+    python -m study.main_table --episodes 20 env.max_steps=500   # a quick look, in outputs/
+    python -m study.main_table --budget     # seed 0 of each row at every snapshot, paired tests
 
 The study's jobs are those of its sweep files (``sweeps/study.yaml``,
 ``study_stage2.yaml``, then the diagnosis rows ``study_stage2_boxes``,
@@ -50,8 +50,9 @@ from sda.eval.runner import STUDY_PROTOCOL, evaluate_with, read_evaluation, read
 from sda.eval.tables import welch
 from sda.models.loading import trained_sensors
 from sda.resources import config_dirs
+from sda.sim.metrics import PAPER_METRICS
 
-ROOT = Path(__file__).resolve().parents[2]  # the checkout: its results/ and runs
+ROOT = Path(__file__).resolve().parents[1]  # the checkout: its results/ and runs
 MAIN_SWEEPS = ("study", "study_stage2")  # interleaved seed by seed
 # diagnosis rows, after all of the main ones; boxes first: the best stage 2 so far; the
 # optional privileged Baseline (hGPS) last
@@ -209,7 +210,7 @@ def evaluate(eval_dir: Path, agent: str, runs: list[str], episodes: int, overrid
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(prog="python -m sda.eval.study", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m study.main_table", description=__doc__.split("\n\n")[0])
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--redo", action="store_true", help="evaluate every row again")
     parser.add_argument("overrides", nargs="*", help="more evaluate.py overrides, e.g. env.max_steps=500 for a "
@@ -266,19 +267,18 @@ def study_table(jobs, out: Path, episodes: int = STUDY_EPISODES, redo: bool = Fa
     return report
 
 
-SEED_METRICS = ("S", "SPS", "F", "CR", "ES")
 
 
-README_START, README_END = "<!-- results: python -m sda.eval.study writes this block -->", "<!-- results end -->"
+README_START, README_END = "<!-- results: python -m study.main_table writes this block -->", "<!-- results end -->"
 
 
 def summary_table(per_run: dict[str, dict[str, dict]]) -> str:
     """The study's rows in five metrics, mean ± std over training seeds: the README's
     results summary (``summary.md``)."""
-    lines = ["| row | seeds | " + " | ".join(SEED_METRICS) + " |", "|---|---|" + "---|" * len(SEED_METRICS)]
+    lines = ["| row | seeds | " + " | ".join(PAPER_METRICS) + " |", "|---|---|" + "---|" * len(PAPER_METRICS)]
     for name, runs in per_run.items():
         cells = []
-        for k in SEED_METRICS:
+        for k in PAPER_METRICS:
             values = np.array([means[k] for means in runs.values()])
             cells.append(f"{values.mean():.2f}" + (f" ± {values.std(ddof=1):.2f}" if len(values) > 1 else ""))
         lines.append(f"| {name} | {len(runs)} | " + " | ".join(cells) + " |")
@@ -298,10 +298,11 @@ def write_readme_results(readme: Path, table: str) -> None:
 def seeds_table(per_run: dict[str, dict[str, dict]]) -> str:
     """Every training seed of every row on its own line (row -> its summary's ``per_run``:
     run -> metric means)."""
-    lines = ["| row | run | " + " | ".join(SEED_METRICS) + " |", "|---|---|" + "---|" * len(SEED_METRICS)]
+    lines = ["| row | run | " + " | ".join(PAPER_METRICS) + " |", "|---|---|" + "---|" * len(PAPER_METRICS)]
     for name, runs in per_run.items():
         for run, means in runs.items():
-            lines.append(f"| {name} | {Path(run).name} | " + " | ".join(f"{means[k]:.2f}" for k in SEED_METRICS) + " |")
+            cells = " | ".join(f"{means[k]:.2f}" for k in PAPER_METRICS)
+            lines.append(f"| {name} | {Path(run).name} | {cells} |")
     return "Each training seed (means over the test episodes):\n\n" + "\n".join(lines)
 
 
