@@ -36,6 +36,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import subprocess
 import tempfile
 import time
@@ -81,12 +82,37 @@ def in_loop_ms(run_dir: Path) -> tuple[float, float]:
     return 1000 * float(np.median(seconds * shares[1:])), 1000 * float(np.median(seconds * (1 - shares[1:])))
 
 
-def timed(cmd: list[str]) -> float:
-    start = time.perf_counter()
+def machine_seconds() -> tuple[float, float] | None:
+    """CPU seconds the whole machine has spent busy, and stolen by the hypervisor (a
+    virtual machine's host running other guests), since boot: Linux's /proc/stat; None
+    where there is none."""
+    try:
+        fields = [int(v) for v in Path("/proc/stat").read_text().split("\n", 1)[0].split()[1:]]
+    except (OSError, ValueError):
+        return None
+    tick = os.sysconf("SC_CLK_TCK")
+    user, nice, system, _idle, _iowait, irq, softirq, steal = fields[:8]
+    return (user + nice + system + irq + softirq) / tick, steal / tick
+
+
+def children_cpu() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def timed(cmd: list[str]) -> tuple[float, str]:
+    """The command's wall seconds, and what else took the machine meanwhile: the CPU
+    seconds of other processes (the machine's busy time less the run's own) and of the
+    hypervisor's steal, the two causes of a slow run that the run itself cannot see."""
+    start, before, own = time.perf_counter(), machine_seconds(), children_cpu()
     proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
     if proc.returncode != 0:
         raise RuntimeError(f"{' '.join(cmd)} failed:\n{proc.stderr[-3000:]}")
-    return time.perf_counter() - start
+    wall, after, own = time.perf_counter() - start, machine_seconds(), children_cpu() - own
+    if before is None or after is None:
+        return wall, "machine load unknown"
+    others, steal = after[0] - before[0] - own, after[1] - before[1]
+    return wall, f"other processes {max(others, 0):.1f} CPU-s, steal {steal:.1f} s"
 
 
 def row_overrides(name: str, args, tmp: str) -> list[str]:
@@ -136,11 +162,11 @@ def main():
             for name in rows:
                 used[name] = row_overrides(name, args, tmp)
                 run_dir = Path(tmp) / f"{name}_{repeat}"
-                seconds = timed([*ROWS[name][0], *common, *used[name], f"hydra.run.dir={run_dir}"])
+                seconds, load = timed([*ROWS[name][0], *common, *used[name], f"hydra.run.dir={run_dir}"])
                 runs[name].append(args.frames / seconds)
                 collect, train = in_loop_ms(run_dir)
                 print(f"{name:12s} run {repeat + 1}/{args.repeat}: {runs[name][-1]:7.0f} frames/s ({seconds:.1f} s "
-                      f"wall); per batch in the loop: collect {collect:.0f} ms, train {train:.0f} ms  "
+                      f"wall; {load}); per batch in the loop: collect {collect:.0f} ms, train {train:.0f} ms  "
                       f"[{' '.join(used[name])}]", flush=True)
     fps = {name: float(np.median(values)) for name, values in runs.items()}
     for name, values in runs.items():
