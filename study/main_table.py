@@ -33,7 +33,6 @@ out.
 from __future__ import annotations
 
 import argparse
-import contextlib
 import dataclasses
 import hashlib
 import shutil
@@ -195,9 +194,10 @@ def evaluate(eval_dir: Path, agent: str, runs: list[str], episodes: int, overrid
     evaluation never costs the previous one and a new seed costs only its own episodes."""
     fresh = eval_dir.with_name(eval_dir.name + ".new")
     shutil.rmtree(fresh, ignore_errors=True)  # a partial one from an interrupted call
-    with contextlib.chdir(ROOT):  # the runs are named from the checkout, in the episodes' "run" column too
-        rows, summary = evaluate_with([f"agent={agent}", f"checkpoints=[{','.join(runs)}]", *STUDY_PROTOCOL,
-                                       f"episodes={episodes}", *trained_sensors(ROOT / runs[0]), *overrides], fresh)
+    # the runs are named from the checkout, in the episodes' "run" column too
+    rows, summary = evaluate_with([f"agent={agent}", f"checkpoints=[{','.join(runs)}]", *STUDY_PROTOCOL,
+                                   f"episodes={episodes}", *trained_sensors(ROOT / runs[0]), *overrides], fresh,
+                                  runs_from=ROOT)
     if kept:
         old_rows, _ = read_evaluation(eval_dir)
         rows = [r for r in old_rows if r["run"] in kept] + rows

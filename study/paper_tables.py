@@ -18,7 +18,6 @@ evaluation does not exist yet is listed as not run.
 from __future__ import annotations
 
 import argparse
-import contextlib
 import json
 import re
 from dataclasses import dataclass, field, replace
@@ -356,9 +355,8 @@ def evaluate_row(row: Row, base: Path):
     if not row.snapshot and not load_checkpoint(resolve_checkpoint(run)).get("finalized"):
         finalize(run)  # a snapshot is weights only already, and its run may still be training
     # paths relative to the checkout, as the study's: the episodes' "run" column names the run
-    with contextlib.chdir(base):
-        evaluate_with([f"agent={row.agent}", f"checkpoints=[{row.checkpoint}]", *STUDY_PROTOCOL, f"episodes={EPISODES}",
-                       *trained_sensors(base / row.checkpoint), *row.overrides], Path(row.evaluation))
+    evaluate_with([f"agent={row.agent}", f"checkpoints=[{row.checkpoint}]", *STUDY_PROTOCOL, f"episodes={EPISODES}",
+                   *trained_sensors(base / row.checkpoint), *row.overrides], base / row.evaluation, runs_from=base)
 
 
 def cell(ours: float | None, paper: float | None) -> str:

@@ -111,3 +111,22 @@ def test_the_action_statistics_show_a_policy_that_ignores_what_it_sees(tmp_path)
     np.testing.assert_allclose(stats["spread"], 0.0, atol=1e-6)
     assert stats["mean"][0] == pytest.approx(stats["mean"][1], abs=1e-6)  # both dims: the same parameters
     assert (stats["saturated"] == 0).all()
+
+
+def test_relative_checkpoints_are_found_under_runs_from_and_named_as_given(tmp_path, monkeypatch):
+    """The study evaluates runs named from the checkout without changing directory: a
+    relative checkpoint is loaded from ``runs_from``, and its rows name it as given."""
+    from sda.eval import runner
+
+    class Env:
+        def close(self):
+            pass
+    loaded = []
+    monkeypatch.setitem(runner.AGENTS, "stage1", lambda run, cfg: loaded.append(run) or (lambda sim, n: (Env(), None)))
+    monkeypatch.setattr(runner, "evaluate_policy", lambda env, policy, ids, progress: [{"S": 1.0}])
+    monkeypatch.setattr(runner, "summary_of", lambda rows, *args: {})
+    cfg = EvalConfig(agent="stage1", checkpoints=["results/x_seed0"], episodes=1, num_envs=1, progress=False)
+    rows, _ = runner.evaluate(cfg, runs_from=tmp_path)
+    assert loaded == [tmp_path / "results/x_seed0"] and rows == [{"run": "results/x_seed0", "S": 1.0}]
+    rows, _ = runner.evaluate(cfg)  # the current directory, as the command line takes it
+    assert loaded[-1] == "results/x_seed0"

@@ -1,5 +1,4 @@
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -135,10 +134,12 @@ def test_the_budget_table_evaluates_snapshots_of_a_run_still_training(tmp_path, 
     calls = []
     monkeypatch.setattr(paper_tables, "finalize", lambda run: pytest.fail("finalized a run still training"))
     monkeypatch.setattr(paper_tables, "trained_sensors", lambda path: calls.append(("sensors", path)) or [])
-    monkeypatch.setattr(paper_tables, "evaluate_with", lambda cmd, out: calls.append((cmd, out)))
+    monkeypatch.setattr(paper_tables, "evaluate_with",
+                        lambda cmd, out, runs_from: calls.append((cmd, out, runs_from)))
     paper_tables.evaluate_row(later, tmp_path)
     assert calls[0] == ("sensors", tmp_path / later.checkpoint)
-    assert f"checkpoints=[{later.checkpoint}]" in calls[1][0] and calls[1][1] == Path(later.evaluation)
+    assert f"checkpoints=[{later.checkpoint}]" in calls[1][0]  # named from the checkout, found under it
+    assert calls[1][1:] == (tmp_path / later.evaluation, tmp_path)
     # a run evaluated at two snapshots is listed once among the runs trained for the table
     for label in ("SDA S1, 6.144M", "SDA S1, 7.168M", "Baseline, 6.144M"):
         hand_made_evaluation(tmp_path / by_label[label].evaluation, [1, 0, 1], [0, 0, 1])
@@ -170,10 +171,10 @@ def test_the_scene_table_evaluates_in_the_training_apartments_and_on_the_test_sp
     calls = []
     monkeypatch.setattr(paper_tables, "load_checkpoint", lambda path: {"finalized": True})
     monkeypatch.setattr(paper_tables, "trained_sensors", lambda path: [])
-    monkeypatch.setattr(paper_tables, "evaluate_with", lambda cmd, out: calls.append(cmd))
+    monkeypatch.setattr(paper_tables, "evaluate_with", lambda cmd, out, runs_from: calls.append(cmd))
     paper_tables.evaluate_row(seen, tmp_path)
     command = calls[0]
-    assert command.index("env.split=test") < command.index("env.split=train")
+    assert command.index("+protocol=study") < command.index("env.split=train")
     assert command[-2:] == ["env.split=train", "env.num_scenes=20"] and "agent=stage1_zero_z" in command
 
 
@@ -195,3 +196,22 @@ def test_a_run_s_wall_time_leaves_out_the_pause_between_a_stop_and_its_resume(tm
         "[2026-01-01 12:40:00,500][x][INFO] - checkpoint r/ckpt_000002048000.pt\n"
         "[2026-01-01 12:45:00,000][x][INFO] - held-out evaluation at 2048000 frames: S 0.5\n")
     assert paper_tables.run_record(run) == "2,048,000 frames in 40 min on Some CPU, 2 cores, 1 thread(s)"
+
+
+def test_the_study_s_evaluation_protocol_is_one_preset():
+    """``+protocol=study`` (conf/protocol/study.yaml) is the study's test episodes of
+    env=search, 10 sub-envs at once, as every committed evaluation was made; a row's own
+    overrides after it win."""
+    from hydra import compose, initialize_config_dir
+
+    from sda.config import eval_config, register_configs
+    from sda.eval.runner import STUDY_PROTOCOL
+    from sda.resources import config_dirs, env_preset
+    from sda.sim.config import make_config
+    register_configs()
+    with initialize_config_dir(str(config_dirs()[0]), version_base=None):
+        study = eval_config(compose("evaluate", [*STUDY_PROTOCOL, "episodes=100"]))
+        seen = eval_config(compose("evaluate", [*STUDY_PROTOCOL, "env.split=train"]))
+    assert study.env == make_config(**{**env_preset("search"), "split": "test"})
+    assert (study.num_envs, study.progress, study.episodes) == (10, False, 100)
+    assert seen.env.split == "train"

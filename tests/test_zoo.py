@@ -85,7 +85,7 @@ def test_a_table_policy_is_evaluated_with_its_table_s_settings(monkeypatch, chec
     """An ORCA policy plays ORCA humanoids, as its committed evaluation did."""
     from sda.eval import runner
     seen = []
-    monkeypatch.setattr(runner, "evaluate", lambda cfg: seen.append(cfg) or ([], {}))
+    monkeypatch.setattr(runner, "evaluate", lambda cfg, runs_from: seen.append(cfg) or ([], {}))
     zoo.evaluate("orca_baseline", episodes=1)
     zoo.evaluate("baseline", episodes=1)
     assert (seen[0].env.human_avoidance, seen[0].env.waypoint_radius) == ("orca", 0.2)

@@ -29,10 +29,10 @@ from sda.resources import config_dirs
 from sda.sim.metrics import METRIC_NAMES
 
 log = logging.getLogger(__name__)
-# How the study, its tables and the zoo evaluate every policy (evaluate.py overrides): the
+# How the study, its tables and the zoo evaluate every policy: conf/protocol/study.yaml, the
 # calibrated task's test split, 10 sub-envs at a time (the committed CSVs are bit-exact at
 # that batch shape and thread count)
-STUDY_PROTOCOL = ("+env=search", "env.split=test", "num_envs=10", "progress=false")
+STUDY_PROTOCOL = ("+protocol=study",)
 
 
 def runs_of(cfg: EvalConfig) -> list:
@@ -64,19 +64,20 @@ def summarize(rows: list[dict]) -> dict:
     return out
 
 
-def evaluate_with(overrides, out: Path | None = None) -> tuple[list[dict], dict]:
+def evaluate_with(overrides, out: Path | None = None, runs_from: Path | None = None) -> tuple[list[dict], dict]:
     """``evaluate.py OVERRIDES`` in this process: the same config (composed by Hydra from
     ``conf/evaluate.yaml``), threads and evaluation, without a Hydra run directory or a
     second Python start; the rows and summary, also written to ``out`` (``episodes.csv``,
-    ``summary.json`` and ``evaluate.log`` naming the command) when given. Relative paths
-    are taken from the current directory, as the command line takes them."""
+    ``summary.json`` and ``evaluate.log`` naming the command) when given. Relative
+    checkpoint paths are taken from ``runs_from`` (default: the current directory, as the
+    command line takes them) and name their runs as given, in the rows' "run" column."""
     from hydra import compose, initialize_config_dir
 
     register_configs()
     with initialize_config_dir(str(config_dirs()[0]), version_base=None):
         cfg = eval_config(compose("evaluate", list(overrides)))
     apply_threads(cfg.threads)
-    rows, summary = evaluate(cfg)
+    rows, summary = evaluate(cfg, runs_from)
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
         write_evaluation(out, rows, summary)
@@ -84,7 +85,9 @@ def evaluate_with(overrides, out: Path | None = None) -> tuple[list[dict], dict]
     return rows, summary
 
 
-def evaluate(cfg: EvalConfig) -> tuple[list[dict], dict]:
+def evaluate(cfg: EvalConfig, runs_from: Path | None = None) -> tuple[list[dict], dict]:
+    """Every run of ``cfg`` on episodes 0..episodes-1; relative checkpoint paths from
+    ``runs_from`` (default: the current directory), each row naming its run as given."""
     runs = runs_of(cfg)
     ids = list(range(cfg.episodes))
     if cfg.num_envs > cfg.episodes:  # each sub-env costs a simulator and its memory
@@ -94,7 +97,8 @@ def evaluate(cfg: EvalConfig) -> tuple[list[dict], dict]:
     rows: list[dict] = []
     bar = tqdm(total=len(runs) * cfg.episodes, unit="episode", disable=not cfg.progress)
     for run in runs:
-        env, policy = AGENTS[cfg.agent](run, cfg)(cfg.env, cfg.num_envs)
+        source = Path(runs_from) / run if runs_from is not None and cfg.agent in TRAINED_AGENTS else run
+        env, policy = AGENTS[cfg.agent](source, cfg)(cfg.env, cfg.num_envs)
         try:
             result = evaluate_policy(env, policy, ids, progress=lambda r: bar.update())
         finally:
