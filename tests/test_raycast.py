@@ -4,9 +4,9 @@ import mujoco
 import numpy as np
 import pytest
 
+from sda.sim.config import CAMERA_PRESETS
 from sda.sim.navgrid import NavGrid
 from sda.sim.raycast import (
-    CAMERA_PRESETS,
     HIT_FLOOR,
     HIT_HUMANOID,
     HIT_NONE,

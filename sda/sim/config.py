@@ -10,8 +10,26 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field, fields
 
 from sda.config_checks import CheckedConfig
-from sda.sim.raycast import CAMERA_PRESETS
 from sda.sim.scene import SPLITS, SceneLayout
+
+
+@dataclass(frozen=True)
+class CameraSpec:
+    """A level camera mounted on the robot: offsets in the robot frame, yaw in degrees."""
+
+    name: str = "arm"
+    forward: float = 0.2
+    lateral: float = 0.0
+    height: float = 0.65
+    yaw_deg: float = 0.0
+
+
+CAMERA_PRESETS = {
+    "arm": CameraSpec("arm", 0.2, 0.0, 0.65, 0.0),
+    "stereo_left": CameraSpec("stereo_left", 0.15, 0.08, 0.5, 20.0),
+    "stereo_right": CameraSpec("stereo_right", 0.15, -0.08, 0.5, -20.0),
+}
+
 
 SPEED_MODES = ("constant", "half", "random")
 FOUND_DISTANCES = ("geodesic", "euclidean")

@@ -19,34 +19,17 @@ which is what the humanoid detector reads.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import mujoco
 import numba
 import numpy as np
 
+from sda.sim.config import CameraSpec
+
 HIT_NONE = 0  # nothing within max_depth
 HIT_FLOOR = 1
 HIT_STATIC = 2  # walls and furniture
 HIT_HUMANOID = 3  # humanoid k is HIT_HUMANOID + k
-
-
-@dataclass(frozen=True)
-class CameraSpec:
-    """A level camera mounted on the robot: offsets in the robot frame, yaw in degrees."""
-
-    name: str = "arm"
-    forward: float = 0.2
-    lateral: float = 0.0
-    height: float = 0.65
-    yaw_deg: float = 0.0
-
-
-CAMERA_PRESETS = {
-    "arm": CameraSpec("arm", 0.2, 0.0, 0.65, 0.0),
-    "stereo_left": CameraSpec("stereo_left", 0.15, 0.08, 0.5, 20.0),
-    "stereo_right": CameraSpec("stereo_right", 0.15, -0.08, 0.5, -20.0),
-}
 
 
 def pixel_slopes(width: int, height: int, hfov_deg: float):

@@ -20,12 +20,12 @@ import mujoco
 import numpy as np
 
 from sda.resources import check_memory
-from sda.sim.config import SimConfig
+from sda.sim.config import CAMERA_PRESETS, SimConfig
 from sda.sim.geometry import wrap_angle
 from sda.sim.humanoids import Humanoids, generator_from_state
 from sda.sim.navgrid import NavGrid
 from sda.sim.orca import OrcaAvoidance
-from sda.sim.raycast import CAMERA_PRESETS, HIT_HUMANOID, MujocoDepth, camera_poses, cast_depth_columns, pixel_slopes
+from sda.sim.raycast import HIT_HUMANOID, MujocoDepth, camera_poses, cast_depth_columns, pixel_slopes
 from sda.sim.scene import load_scene, split_size
 from sda.sim.task import SocialNavTask
 from sda.sim.world import DT, HUMAN_HALF, HUMAN_RADIUS, HUMAN_ZC, ROBOT_RADIUS, SUBSTEPS, ModelCache
