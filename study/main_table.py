@@ -256,7 +256,7 @@ def study_table(jobs, out: Path, episodes: int = STUDY_EPISODES, redo: bool = Fa
         table[name] = eval_dir
     if REFERENCE not in table:
         return ""
-    report = report_table(table, REFERENCE, paper="table1") + "\n"
+    report = report_table(table, REFERENCE, paper="table1", iqm=True) + "\n"
     per_run = {name: seed_means(folder) for name, folder in table.items()}
     report += "\n" + goals_table({name: list(runs.values()) for name, runs in per_run.items()}) + "\n"
     report += "\n" + seeds_table(per_run) + "\n"

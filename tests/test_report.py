@@ -130,3 +130,37 @@ def test_the_paired_test_matches_episodes_and_drops_undefined_pairs(tmp_path, ca
         read_episodes(tmp_path / "two", "z")
     paired_main([f"A={tmp_path / 'two'}", f"B={tmp_path / 'a'}", "--run-a", "x"])
     assert "| S | 0.500 | 1.000 | -0.500 |" in capsys.readouterr().out
+
+
+def test_the_interquartile_mean_and_its_interval_over_seeds_on_hand_made_scores():
+    """IQM (rliable): the mean of the middle half of every seed's episode scores, here of
+    1..16 the mean of 5..12; seeds that agree leave nothing to resample (a zero-width
+    interval), seeds that differ give an interval around the estimate."""
+    import numpy as np
+
+    from sda.eval.tables import iqm_interval, iqm_table
+    scores = np.arange(1.0, 17.0).reshape(4, 4)
+    estimate, low, high = iqm_interval(scores)
+    assert estimate == pytest.approx(8.5) and low < estimate < high
+    same = np.tile([0.0, 1.0, 1.0, 0.5], (3, 1))
+    assert iqm_interval(same) == pytest.approx((0.75, 0.75, 0.75))
+    assert iqm_interval(scores) == iqm_interval(scores)  # seeded: the same table every time
+    table = iqm_table({"two": {"S": scores[:2]}, "one": {"S": scores[:1]}}, ["S"])
+    assert "| one | 1 | n/a |" in table and table.splitlines()[2].startswith("| two | 2 | ")
+
+
+def test_the_report_adds_the_iqm_of_each_row_from_its_episodes(tmp_path, capsys):
+    from sda.eval.paired import PAIRED_METRICS
+    from sda.eval.runner import write_evaluation
+    folders = {}
+    for name, s_by_seed in (("Baseline", [[0, 0, 1, 1], [0, 1, 1, 1]]), ("SDA", [[1, 1, 1, 1], [1, 1, 1, 1]])):
+        rows = [{"run": f"{name}_seed{seed}", "episode_id": float(i)} | dict.fromkeys(PAIRED_METRICS, 0.5) | {"S": s}
+                for seed, values in enumerate(s_by_seed) for i, s in enumerate(values)]
+        folders[name] = tmp_path / name
+        folders[name].mkdir()
+        per_run = {f"{name}_seed{seed}": dict.fromkeys(PAIRED_METRICS, 0.5) for seed in range(2)}
+        write_evaluation(folders[name], rows, {"agent": "stage1", "split": "test", "episodes": 4, "per_run": per_run})
+    main([f"{n}={f}" for n, f in folders.items()] + ["--reference", "Baseline", "--iqm"])
+    out = capsys.readouterr().out
+    assert "| SDA | 2 | 1.00 [1.00, 1.00] | 0.50 [0.50, 0.50] |" in out  # every episode S 1, SPS 0.5
+    assert "stratified-bootstrap interval over training seeds" in out

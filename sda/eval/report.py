@@ -1,7 +1,7 @@
 """The report command: evaluation outputs -> the paper's table layout.
 
     python -m sda.eval.report "Baseline=outputs/eval_baseline" "SDA S2=outputs/eval_s2" \\
-        --reference Baseline [--format latex] [--paper table1] [--compute] [--p-values]
+        --reference Baseline [--format latex] [--paper table1] [--compute] [--p-values] [--iqm]
 
 Each ``NAME=DIR`` is one row: an ``evaluate.py`` output directory (its ``summary.json``
 holds one mean per training seed). A cell is the mean ± std over training seeds; a ``*``
@@ -10,16 +10,22 @@ marks a significant difference from the reference row (Welch's t-test, p < 0.05;
 ``--paper table1`` the paper's published row of the same name is printed under ours;
 ``--compute`` adds each agent's parameter count, its single-step CPU latency at batch 1
 (median and p95, threads stated) and the training compute behind its checkpoints
-(frames, wall time, machine, from the run's logs).
+(frames, wall time, machine, from the run's logs). ``--iqm`` adds the interquartile mean
+of each row and metric over its seeds' episodes with 95 % stratified-bootstrap intervals
+over seeds (rliable), the robust aggregate beside Welch's test on the means.
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
 from pathlib import Path
 
+import numpy as np
+
 from sda.eval.runner import read_summary
-from sda.eval.tables import TABLE_METRICS, comparison_table, p_value_table
+from sda.eval.tables import TABLE_METRICS, comparison_table, iqm_table, p_value_table
+from sda.sim.metrics import PAPER_METRICS
 
 # The paper's Table 1 (ICLR 2025), mean over training seeds as published (ES of the
 # Heuristic Expert not given). Rows: the names this report matches against.
@@ -80,6 +86,17 @@ def seed_summaries(folder: Path) -> list[dict]:
     return list(seed_means(folder).values())
 
 
+def episode_scores(folder: Path, metrics=PAPER_METRICS) -> dict[str, np.ndarray]:
+    """metric -> a (training seeds, episodes) matrix of an evaluation's per-episode values,
+    seeds in the order the evaluation lists them, episodes by id."""
+    with open(Path(folder) / "episodes.csv") as f:
+        rows = list(csv.DictReader(f))
+    runs = list(dict.fromkeys(r["run"] for r in rows))
+    by_run = {run: sorted((r for r in rows if r["run"] == run), key=lambda r: int(float(r["episode_id"])))
+              for run in runs}
+    return {k: np.array([[float(r[k]) for r in by_run[run]] for run in runs]) for k in metrics}
+
+
 def paper_rows(table: str, names) -> dict[str, list[dict]]:
     """The paper's published values for the rows of ours that share a name."""
     published = PAPER_TABLES[table]
@@ -89,12 +106,14 @@ def paper_rows(table: str, names) -> dict[str, list[dict]]:
 
 
 def report(rows: dict[str, Path], reference: str, fmt: str = "markdown", paper: str | None = None,
-           compute: bool = False, p_values: bool = False) -> str:
+           compute: bool = False, p_values: bool = False, iqm: bool = False) -> str:
     check_comparable(rows)
     methods = {name: seed_summaries(folder) for name, folder in rows.items()}
     out = [comparison_table(methods, reference, fmt=fmt)]
     if p_values:
         out.append("\n" + p_value_table(methods, reference))
+    if iqm:
+        out.append("\n" + iqm_table({name: episode_scores(folder) for name, folder in rows.items()}, PAPER_METRICS))
     if paper:
         published = paper_rows(paper, rows)
         if published:
@@ -115,12 +134,14 @@ def main(argv=None):
     parser.add_argument("--paper", choices=sorted(PAPER_TABLES), help="print the paper's published rows too")
     parser.add_argument("--compute", action="store_true", help="parameters, latency and training compute")
     parser.add_argument("--p-values", action="store_true", help="Welch's p-value of every row and metric (Markdown)")
+    parser.add_argument("--iqm", action="store_true",
+                        help="interquartile means with 95%% stratified-bootstrap intervals over seeds (Markdown)")
     args = parser.parse_args(argv)
     try:
         rows = parse_rows(args.rows)
         if args.reference not in rows:
             parser.error(f"--reference {args.reference!r} is not one of the rows {sorted(rows)}")
-        print(report(rows, args.reference, args.format, args.paper, args.compute, args.p_values))
+        print(report(rows, args.reference, args.format, args.paper, args.compute, args.p_values, args.iqm))
     except (ValueError, FileNotFoundError) as err:
         parser.exit(2, f"{parser.prog}: error: {err}\n")
 

@@ -10,6 +10,8 @@ a cell whose difference to the reference is significant at ``alpha`` is marked `
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 from scipy import stats
 
@@ -100,3 +102,54 @@ def comparison_table(methods: dict[str, list[dict]], reference: str, metrics=TAB
         lines.append(name + " & " + " & ".join("$" + c.replace("±", r"\pm") + "$" for c in cells) + r" \\")
     lines += [r"\hline", r"\end{tabular}"]
     return "\n".join(lines)
+
+
+IQM_REPS = 10_000  # bootstrap resamples: the CI's ends move by about 0.01 between seeds of the resampling
+
+
+def iqm_interval(scores: np.ndarray, reps: int = IQM_REPS, seed: int = 0) -> tuple[float, float, float]:
+    """The interquartile mean of a (training seeds, episodes) score matrix and its 95 %
+    stratified-bootstrap confidence interval (rliable, Agarwal et al. 2021): each episode
+    is a task whose seeds are resampled with replacement, so the interval says how much
+    the IQM moves with the training seeds. Seeded: the same scores give the same interval."""
+    try:
+        from rliable import library, metrics  # imports arch and statsmodels: only when asked
+    except ImportError as err:
+        raise ImportError(f"interquartile means need rliable ({err}): pip install 'sda[stats]'") from None
+
+    # rliable 1.2's StratifiedBootstrap draws its indices from numpy's global RNG whatever
+    # random_state says (library.py, update_indices): seed that, and give the caller's back
+    caller = np.random.get_state()
+    np.random.seed(seed)
+    try:
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", message=".*random_state.*deprecated")  # arch 7, through rliable
+            estimate, interval = library.get_interval_estimates(
+                {"row": np.asarray(scores, dtype=np.float64)}, lambda x: np.array([metrics.aggregate_iqm(x)]),
+                reps=reps, random_state=np.random.RandomState(seed))
+    finally:
+        np.random.set_state(caller)
+    return float(estimate["row"][0]), float(interval["row"][0, 0]), float(interval["row"][1, 0])
+
+
+def iqm_table(scores: dict[str, dict[str, np.ndarray]], metrics) -> str:
+    """``scores[row][metric]`` a (seeds, episodes) matrix -> Markdown: each cell the IQM
+    and its 95 % stratified-bootstrap interval over seeds ("n/a" for one seed: no seeds to
+    resample). The episodes are rliable's tasks: the IQM is robust to a few odd episodes,
+    and for a metric that is 0 in more than three quarters of them it is 0 whatever the rest."""
+    lines = ["| method | seeds | " + " | ".join(metrics) + " |", "|---|---|" + "---|" * len(metrics)]
+    for name, by_metric in scores.items():
+        seeds = len(next(iter(by_metric.values())))
+        cells = []
+        for k in metrics:
+            if seeds < 2:
+                cells.append("n/a")
+                continue
+            estimate, low, high = iqm_interval(by_metric[k])
+            cells.append(f"{estimate:.2f} [{low:.2f}, {high:.2f}]")
+        lines.append(f"| {name} | {seeds} | " + " | ".join(cells) + " |")
+    note = (f"(interquartile mean of every seed's per-episode values, the episodes as rliable's tasks; 95 % "
+            f"stratified-bootstrap interval over training seeds, {IQM_REPS:,} resamples. It leaves out the lowest "
+            "and highest quarter of the episodes: for a metric that is 0 or 1 per episode (S, CR) or 0 in most "
+            "(ES), read it beside the means)")
+    return "\n".join(lines) + "\n\n" + note
