@@ -90,8 +90,11 @@ def test_the_goals_table_judges_the_issue_bar_from_seed_summaries():
 
 
 @pytest.mark.slow
-def test_evaluate_study_builds_the_table_from_finished_runs_and_keeps_evaluations(tmp_path, capsys):
+def test_evaluate_study_builds_the_table_from_finished_runs_and_keeps_evaluations(tmp_path, capsys, monkeypatch):
     import dataclasses
+
+    from sda.eval import tables
+    monkeypatch.setattr(tables, "IQM_REPS", 200)  # the table's intervals are not what this checks
 
     from sda.eval.runner import read_evaluation
     from sda.train.logs import RunLogger

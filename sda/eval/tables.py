@@ -107,7 +107,7 @@ def comparison_table(methods: dict[str, list[dict]], reference: str, metrics=TAB
 IQM_REPS = 10_000  # bootstrap resamples: the CI's ends move by about 0.01 between seeds of the resampling
 
 
-def iqm_interval(scores: np.ndarray, reps: int = IQM_REPS, seed: int = 0) -> tuple[float, float, float]:
+def iqm_interval(scores: np.ndarray, reps: int | None = None, seed: int = 0) -> tuple[float, float, float]:
     """The interquartile mean of a (training seeds, episodes) score matrix and its 95 %
     stratified-bootstrap confidence interval (rliable, Agarwal et al. 2021): each episode
     is a task whose seeds are resampled with replacement, so the interval says how much
@@ -119,6 +119,7 @@ def iqm_interval(scores: np.ndarray, reps: int = IQM_REPS, seed: int = 0) -> tup
 
     # rliable 1.2's StratifiedBootstrap draws its indices from numpy's global RNG whatever
     # random_state says (library.py, update_indices): seed that, and give the caller's back
+    reps = reps or IQM_REPS
     caller = np.random.get_state()
     np.random.seed(seed)
     try:
