@@ -120,7 +120,7 @@ def test_the_cnn_runs_channels_last_only_under_autograd():
     layout, and the weights and their gradients stay contiguous (distributed sends)."""
     from sda.models.encoders import PerceptionEncoder
     torch.manual_seed(0)
-    encoder = PerceptionEncoder(cameras=1, height=24, width=32, channels=8, out_dim=16, precision="float32")
+    encoder = PerceptionEncoder(cameras=1, height=24, width=32, channels=8, out_dim=16, boxes=5, precision="float32")
     depth, bbox = torch.rand(6, 1, 24, 32), torch.rand(6, 1, 5)
     layouts = []
     encoder.cnn[2].register_forward_hook(lambda m, i, out: layouts.append(
@@ -142,8 +142,8 @@ def test_bfloat16_cnn_precision_keeps_float32_weights_and_features():
     float32 weights; a name outside the table is refused by the config."""
     from sda.models.encoders import PerceptionEncoder
     torch.manual_seed(0)
-    exact = PerceptionEncoder(cameras=2, height=24, width=32, channels=8, out_dim=16, precision="float32")
-    fast = PerceptionEncoder(cameras=2, height=24, width=32, channels=8, out_dim=16, precision="bfloat16")
+    exact = PerceptionEncoder(cameras=2, height=24, width=32, channels=8, out_dim=16, boxes=5, precision="float32")
+    fast = PerceptionEncoder(cameras=2, height=24, width=32, channels=8, out_dim=16, boxes=5, precision="bfloat16")
     fast.load_state_dict(exact.state_dict())
     depth, bbox = torch.rand(6, 2, 24, 32), torch.rand(6, 2, 5)
     reference, features = exact(depth, bbox), fast(depth, bbox)

@@ -9,6 +9,7 @@ from torchrl.data import Composite, TensorSpec
 
 from sda.config_checks import CheckedConfig
 from sda.models.encoders import CORES, DETECTORS, PERCEPTION, PRECISIONS, TRAJ_ENCODERS
+from sda.sim.detector import BOX_SIZE
 
 # What the stage-1 policy gets beyond its sensors: row name -> (the inputs its input layer
 # concatenates after the sensors, in that order; what the latent z = mu(.) encodes).
@@ -138,7 +139,7 @@ class ObsShape:
     height: int
     width: int
     traj_length: int  # 0: the env gives no trajectory
-    boxes: int = 5  # numbers per camera in "bbox"
+    boxes: int = BOX_SIZE  # numbers per camera in "bbox"
     action_dim: int = 2
 
     @classmethod

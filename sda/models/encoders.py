@@ -130,7 +130,7 @@ class PerceptionEncoder(nn.Module):
     CNN's features or as filled-box images beside the depth images.
     """
 
-    def __init__(self, cameras: int, height: int, width: int, channels: int, out_dim: int, boxes: int = 5,
+    def __init__(self, cameras: int, height: int, width: int, channels: int, out_dim: int, boxes: int,
                  precision: str = "auto", detector: str = "boxes"):
         super().__init__()
         self.precision, self.detector = precision, detector
