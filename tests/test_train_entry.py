@@ -306,3 +306,20 @@ def test_help_answers_from_the_config_files_with_hydras_own_text(script, config_
     hydra = subprocess.run([sys.executable, "-c", f"import sys; sys.argv = ['x', '--help']; from {cli} import main; "
                             "main()"], capture_output=True, text=True, cwd=ROOT, timeout=300)
     assert hydra.stdout == help_text(config_name) + "\n"
+
+
+def test_the_habitat_task_recipe_is_the_run_that_learned_to_follow():
+    """``+recipe=habitat_task`` is ``+recipe=habitat algo=ppo`` (the Baseline run that first
+    followed): Habitat's task, action distribution and detector channel, the project's PPO."""
+    from hydra import compose, initialize_config_dir
+
+    from sda.config import PPOConfig, register_configs, train_config
+    from sda.resources import env_preset
+    from sda.sim.config import make_config
+    register_configs()
+    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base=None):
+        recipe = train_config(compose("config", ["+exp=baseline", "+recipe=habitat_task"]))
+        spelled = train_config(compose("config", ["+exp=baseline", "+recipe=habitat", "algo=ppo"]))
+    assert recipe.to_dict() == spelled.to_dict()
+    assert recipe.env == make_config(**env_preset("habitat")) and recipe.algo == PPOConfig()
+    assert (recipe.model.action_dist, recipe.model.detector) == ("habitat", "box_image")
