@@ -62,10 +62,10 @@ def test_snapshots_are_weights_only_and_kept_beside_the_rotating_checkpoints(tmp
     t = trainer(tmp_path, frames=256, snapshot_every=128)
     t.train()
     assert [p.name for p in t.checkpoints.all()] == ["ckpt_000000000192.pt", "ckpt_000000000256.pt"]
-    assert [p.name for p in t.snapshots.all()] == ["ckpt_000000000128.pt", "ckpt_000000000256.pt"]
-    snapshot = load_checkpoint(t.snapshots.all()[0])
+    assert [p.name for p in t.run_checkpoints.snapshots.all()] == ["ckpt_000000000128.pt", "ckpt_000000000256.pt"]
+    snapshot = load_checkpoint(t.run_checkpoints.snapshots.all()[0])
     assert snapshot["frames"] == 128 and "optimizer" not in snapshot
-    load_agent(t.snapshots.all()[0], "stage1")
+    load_agent(t.run_checkpoints.snapshots.all()[0], "stage1")
     with pytest.raises(ValueError, match=r"snapshot_every=96 is invalid: 0 \(none\) or a multiple of checkpoint_every"):
         trainer(tmp_path / "bad", snapshot_every=96)
 

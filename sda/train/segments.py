@@ -11,8 +11,9 @@ ends, which GAE treats as truncation, not termination); the ``overlapped`` and
 A stop signal ends a run at a batch boundary with a checkpoint (``interruption``); with
 the sync collector in one process it keeps the env state, so a resumed run goes on
 mid-segment exactly, otherwise the rest of that segment is collected from a fresh seed.
-The collectors are built in ``collectors``, the held-out evaluation is a segment-end hook
-(``heldout``), the batch phase times come from ``timing``.
+The collectors are built in ``collectors``, the checkpoints written and read back by
+``run_checkpoints``, the held-out evaluation is a segment-end hook (``heldout``), the batch
+phase times come from ``timing``.
 
 A stage fills in ``make_env_factory``, ``policy``, ``train_batch`` and the trainable state.
 """
@@ -30,7 +31,7 @@ import torch
 from tensordict import TensorDict
 from tqdm import tqdm
 
-from sda.checkpoint import STRUCTURAL, Checkpoints, check_compatible, read_sidecar
+from sda.checkpoint import STRUCTURAL, read_sidecar
 from sda.config import TrainConfig
 from sda.train.collectors import build_collector
 from sda.train.distributed import Ranks, any_rank, check_in_sync
@@ -44,6 +45,7 @@ from sda.train.interruption import (
     restore_run_state,
 )
 from sda.train.logs import RunLogger
+from sda.train.run_checkpoints import RunCheckpoints
 from sda.train.timing import PhaseClock
 
 log = logging.getLogger(__name__)
@@ -68,9 +70,8 @@ class SegmentedTrainer:
         self.logger = logger
         self.device = torch.device(cfg.device)
         self.frames_per_batch = cfg.frames_per_batch
-        self.checkpoints = Checkpoints(self.out_dir / "checkpoints", newest_only=self.newest_only_sidecars)
-        self.snapshots = Checkpoints(self.out_dir / "checkpoints" / "snapshots", keep=10**9)  # never rotated
-        self.checkpoints.sweep_partial()
+        self.run_checkpoints = RunCheckpoints(self.out_dir, cfg, self.structural, self.newest_only_sidecars)
+        self.checkpoints = self.run_checkpoints.checkpoints  # the rotating ones (the last good one, in errors)
         self.frames = 0
         self.segment = 0
         self.batch_in_segment = 0  # > 0 only while resuming a run interrupted mid-segment
@@ -135,19 +136,10 @@ class SegmentedTrainer:
 
     def resume(self):
         """Continue from the newest checkpoint of this run directory."""
-        found = self.checkpoints.load_latest()
-        if found is None:
-            raise FileNotFoundError(f"resume=true but there is no checkpoint under {self.checkpoints.folder}; "
-                                    "start without resume=true, or point hydra.run.dir at the run to resume")
-        path, state = found
-        saved_stage = state["config"].get("stage", 1) if isinstance(state["config"], dict) else None
-        if saved_stage != self.cfg.stage:
-            raise ValueError(f"resume=true with stage={self.cfg.stage}, but {self.out_dir} holds a stage-{saved_stage} "
-                             f"run ({path}): resume it with stage={saved_stage}, or train stage {self.cfg.stage} in a "
-                             "fresh directory (hydra.run.dir=...)")
-        check_compatible(state["config"], self.cfg.to_dict(), path, self.structural)
+        path, state = self.run_checkpoints.newest()
         if state.get("finalized"):  # weights only: the run is over
-            self.resume_finalized(path, int(state["frames"]))
+            self.run_checkpoints.check_finalized_end(path, int(state["frames"]), self.total_frames)
+            self.frames = int(state["frames"])
             return
         self.load_trainable_state(state)
         self.load_sidecars(path, state)
@@ -159,14 +151,6 @@ class SegmentedTrainer:
         self.logger.truncate(self.frames)
         log.info("resumed from %s at %d frames%s", path, self.frames,
                  f", batch {self.batch_in_segment} of segment {self.segment}" if self.batch_in_segment else "")
-
-    def resume_finalized(self, path: Path, frames: int):
-        if frames < self.total_frames:
-            raise ValueError(f"{path} is the finalized end of a run at {frames} frames (no optimiser state), and "
-                             f"total_frames asks for {self.total_frames}: train on from it in a fresh directory with "
-                             f"init_from={self.out_dir}")
-        self.frames = frames
-        log.info("%s is the finalized end of this run (%d frames): nothing left to train", path, frames)
 
     # ----------------------------------------------------------------- loop
     def make_collector(self):
@@ -203,7 +187,7 @@ class SegmentedTrainer:
         sidecars = self.checkpoint_sidecars()
         if self.keeps_run_state():
             sidecars[RUN_STATE] = functools.partial(torch.save, capture_run_state(collector))
-        return self.checkpoints.save(state, self.frames, sidecars)
+        return self.run_checkpoints.save(state, self.frames, sidecars, segment_end=False)
 
     def train(self):
         total_frames = self.total_frames
@@ -245,13 +229,7 @@ class SegmentedTrainer:
                     self.stop_here(path, stop.requested)
 
     def save_segment_end(self) -> Path:
-        state = self.state_dict()
-        path = self.checkpoints.save(state, self.frames, self.checkpoint_sidecars())
-        log.info("checkpoint %s", path)
-        if self.cfg.snapshot_every and self.frames % self.cfg.snapshot_every == 0:
-            state.pop("optimizer", None)
-            log.info("snapshot %s", self.snapshots.save(state, self.frames))
-        return path
+        return self.run_checkpoints.save(self.state_dict(), self.frames, self.checkpoint_sidecars())
 
     def stop_here(self, path: Path | None, signal_name: str | None):
         """End the run after the checkpoint ``path`` (None on the ranks that write none)."""
