@@ -217,7 +217,8 @@ def pack(out: Path, names=None) -> list[Path]:
 
 def load(name: str, seed: int = 0) -> LoadedAgent:
     """A zoo policy's seed as an agent: ``agent.policy`` acts in ``agent.make_env(sim, n)``."""
-    return load_agent(checkpoint(name, seed), registry().entry(name).agent)
+    zoo = registry()
+    return load_agent(checkpoint(name, seed, zoo), zoo.entry(name).agent)
 
 
 def evaluate(name: str, seed: int = 0, episodes: int = 10, threads: int = 1, overrides=()) -> tuple[list[dict], dict]:
