@@ -204,3 +204,48 @@ def test_checkpoints_from_before_the_detector_and_action_settings_load_as_they_w
     from sda.checkpoint import LEGACY_DEFAULTS
     assert LEGACY_DEFAULTS["model"]["detector"] == "boxes" == ModelConfig().detector
     assert LEGACY_DEFAULTS["model"]["action_dist"] == "tanh_normal" == ModelConfig().action_dist
+
+
+def _carried_state(agent, td: TensorDict) -> TensorDict:
+    """``td`` with a random recurrent state of the agent's core, and two steps starting an episode."""
+    td = td.clone()
+    td["is_init"][:] = False
+    td["is_init"][:2] = True
+    rnn = getattr(agent.core, "lstm", None) or agent.core.gru
+    for key in agent.core.in_keys[1:-1]:
+        td[key] = torch.randn(*td.batch_size, rnn.num_layers, rnn.hidden_size)
+    return td
+
+
+@pytest.mark.parametrize("privileged,core,action_dist,detector", [
+    ("traj", "lstm", "tanh_normal", "boxes"), ("none", "gru", "habitat", "box_image"),
+    ("hgps_traj_latent", "lstm", "habitat", "boxes"), ("hgps", "gru", "tanh_normal", "boxes")])
+def test_the_collection_policy_writes_what_the_agent_s_modules_write(privileged, core, action_dist, detector):
+    """sda.models.collection runs the agent's layers on tensors: the same action (same
+    seed), log-probability, loc, scale, value and next recurrent state as the actor and
+    value head chained as TensorDict modules, with the state zeroed where is_init."""
+    from tensordict.nn import TensorDictSequential
+    from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+    from sda.models.collection import collection_policy
+    agent = build_agent(ModelConfig(privileged=privileged, core=core, action_dist=action_dist, detector=detector,
+                                    hidden_size=32, cnn_channels=4, perception_dim=16, latent_dim=8), OBS)
+    chain, fused = TensorDictSequential(agent.actor, agent.value_head), collection_policy(agent)
+    td = fake_batch((5,))
+    td["prev_action"] = torch.rand(5, 2) * 2 - 1
+    td = _carried_state(agent, td)
+    state_keys = agent.core.in_keys[1:-1]
+    for exploration in (ExplorationType.RANDOM, ExplorationType.DETERMINISTIC):
+        with torch.no_grad(), set_exploration_type(exploration):
+            torch.manual_seed(7)
+            expected = chain(td.clone())
+            torch.manual_seed(7)
+            got = fused(td.clone())
+        for key in ["action", "action_log_prob", "loc", "scale", "state_value", *(("next", k) for k in state_keys)]:
+            torch.testing.assert_close(got[key], expected[key], rtol=0, atol=1e-6, msg=f"{key} ({exploration})")
+    # a step that starts an episode ignores the state it was given
+    restarted = td.clone()
+    for key in state_keys:
+        restarted[key][:2] = 123.0
+    with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
+        torch.testing.assert_close(fused(restarted)["loc"], fused(td.clone())["loc"])

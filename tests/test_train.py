@@ -40,7 +40,7 @@ def test_one_trunk_pass_gives_the_gradients_of_separate_actor_critic_and_proximi
     with torch.no_grad():
         data["next", "state_value"] = next_values(data, t.agent.critic)
         t.gae(data)
-    data["embed"] = torch.zeros_like(data["embed"])  # stale values must not be what the heads read
+    assert "embed" not in data.keys()  # collection keeps no trunk output: the heads read the trunk's
     calls = []
     t.agent.modules["inputs"].perception.cnn.register_forward_hook(lambda *args: calls.append(1))
     params = list(t.agent.modules.parameters())

@@ -13,7 +13,6 @@ from pathlib import Path
 
 import torch
 from tensordict import TensorDict
-from tensordict.nn import TensorDictSequential
 from torchrl.data import LazyTensorStorage, SamplerWithoutReplacement, TensorDictReplayBuffer
 from torchrl.modules import set_recurrent_mode
 from torchrl.objectives import ClipPPOLoss
@@ -21,6 +20,7 @@ from torchrl.objectives.value import GAE
 
 from sda.checkpoint import STRUCTURAL
 from sda.config import TrainConfig
+from sda.models.collection import collection_policy
 from sda.models.loading import env_shapes, load_agent, load_weights
 from sda.models.policy import build_agent, proximity_loss
 from sda.train.distributed import Ranks, average_gradients
@@ -81,8 +81,9 @@ class Stage1Trainer(SegmentedTrainer):
         self.agent.modules.to(self.device)
         # The collector's policy also runs the critic's head on the "embed" the actor just
         # computed, so GAE reads the values of collection instead of re-running the trunk
-        # over the batch twice (see next_values): the same weights, the same values.
-        self.policy = TensorDictSequential(self.agent.actor, self.agent.value_head)
+        # over the batch twice (see next_values): the same weights, the same values. It is
+        # the actor and that head as one module over tensors (sda.models.collection).
+        self.policy = collection_policy(self.agent)
         self.eval_policy = self.agent.actor
         # The loss gets the two *heads*: ``update`` runs the trunk (latent, CNN, LSTM) once
         # per minibatch and every loss term (policy, value, proximity) trains it through
