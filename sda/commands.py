@@ -7,6 +7,7 @@ start either as a subprocess (``train_command``, ``eval_command``: the benchmark
 
 from __future__ import annotations
 
+import gc
 import importlib
 import sys
 
@@ -34,8 +35,15 @@ def eval_command(*overrides: str) -> list[str]:
 def run_command(config_name: str, module: str) -> None:
     """Answer ``--help`` for ``config_name``, else run ``module``'s ``main`` (imported only
     then, by name: this module imports nothing of training or evaluation)."""
-    if not print_help(config_name):
+    if print_help(config_name):
+        return
+    try:
         importlib.import_module(module).main()
+    finally:
+        # Everything is written and closed by now. Frozen, the objects torch, TorchRL and
+        # the simulator leave are skipped by the interpreter's garbage collections at exit,
+        # which took 2.4 s after each training run (AMD EPYC, 2 cores; 0.35 s frozen).
+        gc.freeze()
 
 
 def print_help(config_name: str) -> bool:

@@ -11,7 +11,6 @@ import numpy as np
 
 from sda.config import TrainConfig
 from sda.envs.evaluation import evaluate_policy
-from sda.envs.recording import paint_frames, record_policy_episode
 from sda.sim.metrics import PAPER_METRICS
 from sda.train.logs import RunLogger
 
@@ -50,7 +49,9 @@ class HeldoutEvaluation:
                  ", ".join(f"{k.split('/')[1]} {v:.3f}" for k, v in stats.items()))
 
     def log_video(self, frames: int):
-        """The first ``eval_video_steps`` steps of val episode 0, every 5th step drawn top-down."""
+        """The first ``eval_video_steps`` steps of val episode 0, every 5th step drawn top-down.
+        Drawing needs matplotlib, imported here: 0.6 s of every run's start-up otherwise."""
+        from sda.envs.recording import paint_frames, record_policy_episode
         env = self.make_env_factory(split="val", num_envs=1)(seed=0)
         try:
             scene, steps = record_policy_episode(env, self.policy, 0, every=5, max_steps=self.cfg.eval_video_steps)
