@@ -249,3 +249,4 @@ def test_the_collection_policy_writes_what_the_agent_s_modules_write(privileged,
         restarted[key][:2] = 123.0
     with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
         torch.testing.assert_close(fused(restarted)["loc"], fused(td.clone())["loc"])
+

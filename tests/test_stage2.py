@@ -271,3 +271,24 @@ def test_stage2_adapts_an_hgps_latent_and_deploys_without_hgps(tmp_path):
     assert not set(trainer.policy.in_keys) & set(PRIVILEGED_KEYS)
     trainer.train()
     assert len(read(trainer.out_dir, "train/mse")) == 2
+
+
+def test_the_stage2_policy_acts_as_with_the_recurrent_module_it_replaces(tmp_path, stage1_run):
+    """The stage-2 policy runs the stage-1 core's one-step form (sda.models.collection
+    .recurrent_step): over a rollout with episode resets, the same actions as that chain
+    with TorchRL's LSTMModule in its place."""
+    from tensordict.nn import ProbabilisticTensorDictSequential, TensorDictSequential
+    from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+    trainer = stage2(tmp_path, stage1_run)
+    one_step = trainer.agent.policy
+    chain = list(one_step.module[0].module)
+    reference = ProbabilisticTensorDictSequential(TensorDictSequential(*chain[:-1], trainer.stage1.core),
+                                                  trainer.stage1.policy_head)
+    actions = []
+    for policy in (one_step, reference):
+        env = trainer.make_env_factory()(seed=0)
+        with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
+            actions.append(env.rollout(40, policy, break_when_any_done=False)["action"])
+        env.close()
+    torch.testing.assert_close(actions[0], actions[1], rtol=0, atol=1e-6)

@@ -26,42 +26,24 @@ from sda.models.policy import Agent
 IS_INIT = "is_init"  # TorchRL's InitTracker flag: the step starts an episode
 
 
-class CollectionStep(nn.Module):
-    """One step of the trunk and both heads: (latent inputs, sensors, privileged inputs,
-    recurrent state, is_init) -> (loc, scale, state value, next recurrent state).
+class RecurrentStep(nn.Module):
+    """One step of the agent's recurrent core on tensors: (features, recurrent state,
+    is_init) -> (embed, next recurrent state), as TorchRL's ``LSTMModule``/``GRUModule``
+    compute it outside recurrent mode: the incoming state is zeroed where ``is_init`` (a
+    new episode), the core runs one time step, and each state is stored (..., layers,
+    hidden). The same ``nn.LSTM``/``nn.GRU``, so the same weights."""
 
-    The recurrent step follows TorchRL's ``LSTMModule``/``GRUModule`` outside recurrent
-    mode: the incoming state is zeroed where ``is_init`` (a new episode), the core runs one
-    time step, and the state it returns is the next step's, stored (batch, layers, hidden)."""
-
-    def __init__(self, agent: Agent):
+    def __init__(self, core: nn.Module):
         super().__init__()
-        self.latent = agent.latent.module if agent.latent is not None else None
-        self.latent_keys = tuple(agent.latent.in_keys) if agent.latent is not None else ()
-        self.inputs = agent.inputs.module
-        self.input_keys = tuple(agent.inputs.in_keys)  # sensors and privileged inputs, "z" among them
-        core = agent.core
         self.lstm = isinstance(getattr(core, "lstm", None), nn.LSTM)
         self.rnn = core.lstm if self.lstm else core.gru
-        self.state_keys = tuple(core.in_keys[1:-1])  # ("recurrent_state_h", "recurrent_state_c") or one
-        self.next_state_keys = tuple(core.out_keys[1:])  # the same under "next"
         if core.in_keys[-1] != IS_INIT:
             raise ValueError(f"the recurrent core reads {core.in_keys}: expected its last in_key to be {IS_INIT!r}")
-        self.actor_head = agent.policy_head.module[0].module
-        self.critic_head = agent.value_head.module
-        read = [*self.latent_keys, *(k for k in self.input_keys if k != "z"), *self.state_keys, IS_INIT]
-        self.in_keys = list(dict.fromkeys(read))  # each once, in first-read order
+        self.in_keys = list(core.in_keys)  # features, the state ("recurrent_state_h", "_c" or one), is_init
+        self.out_keys = list(core.out_keys)  # embed, the state under "next"
 
-    def forward(self, *values: torch.Tensor):
-        named = dict(zip(self.in_keys, values, strict=True))
-        if self.latent is not None:
-            named["z"] = self.latent(*(named[k] for k in self.latent_keys))
-        features, _ = self.inputs(*(named[k] for k in self.input_keys))
-        embed, states = self.core_step(features, [named[k] for k in self.state_keys], named[IS_INIT])
-        loc, scale = self.actor_head(embed)
-        return loc, scale, self.critic_head(embed), *states
-
-    def core_step(self, features: torch.Tensor, states: list[torch.Tensor], is_init: torch.Tensor):
+    def forward(self, features: torch.Tensor, *states_and_is_init: torch.Tensor):
+        *states, is_init = states_and_is_init
         lead = features.shape[:-1]
         x = features.reshape(-1, 1, features.shape[-1])  # (batch, one time step, features)
         reset = is_init.reshape(-1, 1, 1)
@@ -69,7 +51,42 @@ class CollectionStep(nn.Module):
                   for s in states]  # (layers, batch, hidden), as torch's RNNs take it
         y, out = self.rnn(x, tuple(hidden) if self.lstm else hidden[0])
         batch_first = [h.transpose(0, 1) for h in (out if self.lstm else (out,))]  # (batch, layers, hidden)
-        return y[:, 0].reshape(*lead, -1), [h.reshape(*lead, *h.shape[1:]) for h in batch_first]
+        return y[:, 0].reshape(*lead, -1), *(h.reshape(*lead, *h.shape[1:]) for h in batch_first)
+
+
+def recurrent_step(core: nn.Module) -> TensorDictModule:
+    """The core's one-step ``RecurrentStep`` as a TensorDict module with the core's keys: a
+    drop-in for the core wherever a policy acts step by step (collection, evaluation)."""
+    step = RecurrentStep(core)
+    return TensorDictModule(step, in_keys=step.in_keys, out_keys=step.out_keys)
+
+
+class CollectionStep(nn.Module):
+    """One step of the trunk and both heads: (latent inputs, sensors, privileged inputs,
+    recurrent state, is_init) -> (loc, scale, state value, next recurrent state)."""
+
+    def __init__(self, agent: Agent):
+        super().__init__()
+        self.latent = agent.latent.module if agent.latent is not None else None
+        self.latent_keys = tuple(agent.latent.in_keys) if agent.latent is not None else ()
+        self.inputs = agent.inputs.module
+        self.input_keys = tuple(agent.inputs.in_keys)  # sensors and privileged inputs, "z" among them
+        self.core = RecurrentStep(agent.core)
+        self.state_keys = tuple(self.core.in_keys[1:])  # the recurrent state and is_init
+        self.next_state_keys = tuple(self.core.out_keys[1:])  # the state under "next"
+        self.actor_head = agent.policy_head.module[0].module
+        self.critic_head = agent.value_head.module
+        read = [*self.latent_keys, *(k for k in self.input_keys if k != "z"), *self.state_keys]
+        self.in_keys = list(dict.fromkeys(read))  # each once, in first-read order
+
+    def forward(self, *values: torch.Tensor):
+        named = dict(zip(self.in_keys, values, strict=True))
+        if self.latent is not None:
+            named["z"] = self.latent(*(named[k] for k in self.latent_keys))
+        features, _ = self.inputs(*(named[k] for k in self.input_keys))
+        embed, *states = self.core(features, *(named[k] for k in self.state_keys))
+        loc, scale = self.actor_head(embed)
+        return loc, scale, self.critic_head(embed), *states
 
 
 def collection_policy(agent: Agent) -> ProbabilisticActor:

@@ -26,6 +26,7 @@ from torchrl.data import Composite, Unbounded
 from torchrl.envs.transforms import TensorDictPrimer
 
 from sda.models.adapter import Adapter
+from sda.models.collection import recurrent_step
 from sda.models.config import ACT_WITH, HISTORY_INPUTS, PRIVILEGED_KEYS, ModelConfig, ObsShape, Stage2Config
 from sda.models.latent import LatentHold
 from sda.models.policy import Agent
@@ -145,14 +146,15 @@ def build_stage2_agent(stage1: Agent, adapter: Adapter, act_with: str = "z_hat",
     psi = TensorDictModule(AdapterInput(adapter), in_keys=[HISTORY_KEY, "action_history"], out_keys=["z_hat"])
     hold = LatentHold(adapter.out.out_features, hold_every, in_key="z_hat", out_key="z")
     latent = [psi, hold] if act_with == "z_hat" else [psi, stage1.latent]
-    policy = ProbabilisticTensorDictSequential(TensorDictSequential(*latent, stage1.inputs, history, stage1.core),
+    core = recurrent_step(stage1.core)  # it acts step by step: the core's one-step form (sda.models.collection)
+    policy = ProbabilisticTensorDictSequential(TensorDictSequential(*latent, stage1.inputs, history, core),
                                                stage1.policy_head)
     collection_policy = policy
     if expert_rows and act_with == "z_hat":
         expert = TensorDictModule(ExpertRows(stage1.latent.module, expert_rows),
                                   in_keys=["z", *stage1.latent.in_keys], out_keys=["z"])
         collection_policy = ProbabilisticTensorDictSequential(
-            TensorDictSequential(*latent, expert, stage1.inputs, history, stage1.core), stage1.policy_head)
+            TensorDictSequential(*latent, expert, stage1.inputs, history, core), stage1.policy_head)
     primers = [stage1.core.make_tensordict_primer(), history.make_tensordict_primer()]
     if act_with == "z_hat":
         primers.append(hold.make_tensordict_primer())
