@@ -5,6 +5,7 @@ to scale, in one run, each with its ratio to one process.
     python benchmarks/train_speed.py [--frames 40960] [--only one,ddp]
     python benchmarks/train_speed.py --only one --exp proximity --threads 1
     python benchmarks/train_speed.py --only one algo.num_envs=32 algo.rollout_steps=64   # any overrides, every row
+    python benchmarks/train_speed.py --only one --repeat 3 --before HEAD~3   # each row also from that commit
 
 Rows (``+exp=traj20`` unless ``--exp`` names another row of conf/exp, 64 sub-envs x 32
 steps per batch, a checkpoint every quarter):
@@ -28,12 +29,16 @@ milliseconds per batch of collection and of training inside the loop (from the r
 ``time/`` logs, first batch left out), which the machine's noise moves less than the
 wall time. The header names the CPU, torch's CPU capability and the precision
 ``model.cnn_precision=auto`` picks on it; the closing advice names the fastest row that was
-measured. Run it on an idle machine; the last line is one JSON object of frames/s per row.
+measured. ``--before REV`` also runs every row from that git revision (checked out in a
+temporary worktree, interleaved with this checkout's runs, so both meet the same machine)
+and prints this checkout's ratio to it: a change's speed-up measured in one run. Run it on
+an idle machine; the last line is one JSON object of frames/s per row.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import resource
@@ -100,12 +105,13 @@ def children_cpu() -> float:
     return usage.ru_utime + usage.ru_stime
 
 
-def timed(cmd: list[str]) -> tuple[float, str]:
+def timed(cmd: list[str], checkout: Path = ROOT) -> tuple[float, str]:
     """The command's wall seconds, and what else took the machine meanwhile: the CPU
     seconds of other processes (the machine's busy time less the run's own) and of the
     hypervisor's steal, the two causes of a slow run that the run itself cannot see."""
     start, before, own = time.perf_counter(), machine_seconds(), children_cpu()
-    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+    env = {**os.environ, "PYTHONPATH": str(checkout)}  # that checkout's sda, whatever is installed
+    proc = subprocess.run(cmd, cwd=checkout, env=env, capture_output=True, text=True)
     if proc.returncode != 0:
         raise RuntimeError(f"{' '.join(cmd)} failed:\n{proc.stderr[-3000:]}")
     wall, after, own = time.perf_counter() - start, machine_seconds(), children_cpu() - own
@@ -130,6 +136,25 @@ def row_overrides(name: str, args, tmp: str) -> list[str]:
     return overrides
 
 
+@contextlib.contextmanager
+def checkouts(before: str | None, tmp: Path, parser):
+    """Row-name suffix -> the checkout its runs start from: this one (""), and with
+    ``before`` that revision in a temporary git worktree ("@REV"), removed afterwards."""
+    if before is None:
+        yield {"": ROOT}
+        return
+    git = ["git", "-C", str(ROOT)]
+    if subprocess.run([*git, "rev-parse", "--verify", "--quiet", f"{before}^{{commit}}"],
+                      capture_output=True).returncode != 0:
+        parser.error(f"--before {before}: not a commit of {ROOT}")
+    tree = tmp / "before"
+    subprocess.run([*git, "worktree", "add", "--detach", "--quiet", str(tree), before], check=True)
+    try:
+        yield {"": ROOT, f"@{before}": tree}
+    finally:
+        subprocess.run([*git, "worktree", "remove", "--force", str(tree)], check=False)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--frames", type=int, default=40960, help="frames per row (a multiple of 8,192)")
@@ -139,6 +164,8 @@ def main():
                         help="torch threads of the one-process rows (default: every core; the study's lanes use 1)")
     parser.add_argument("--repeat", type=int, default=1,
                         help="runs of each row, interleaved; the table gives min / median / max")
+    parser.add_argument("--before", default=None, metavar="REV",
+                        help="also run every row from this git revision, interleaved; print the ratios to it")
     parser.add_argument("overrides", nargs="*", help="train.py overrides given to every row")
     args = parser.parse_args()
     rows = args.only.split(",")
@@ -156,23 +183,29 @@ def main():
           f"model.cnn_precision=auto computes in {auto}; "
           f"ATEN_CPU_CAPABILITY={os.environ.get('ATEN_CPU_CAPABILITY', '')} "
           f"ONEDNN_MAX_CPU_ISA={os.environ.get('ONEDNN_MAX_CPU_ISA', '')}", flush=True)
-    runs, used = {name: [] for name in rows}, {}
-    with tempfile.TemporaryDirectory() as tmp:
+    runs, used = {}, {}
+    with tempfile.TemporaryDirectory() as tmp, checkouts(args.before, Path(tmp), parser) as trees:
         for repeat in range(args.repeat):  # rows interleaved, so a drift of the machine touches each alike
             for name in rows:
-                used[name] = row_overrides(name, args, tmp)
-                run_dir = Path(tmp) / f"{name}_{repeat}"
-                seconds, load = timed([*ROWS[name][0], *common, *used[name], f"hydra.run.dir={run_dir}"])
-                runs[name].append(args.frames / seconds)
-                collect, train = in_loop_ms(run_dir)
-                print(f"{name:12s} run {repeat + 1}/{args.repeat}: {runs[name][-1]:7.0f} frames/s ({seconds:.1f} s "
-                      f"wall; {load}); per batch in the loop: collect {collect:.0f} ms, train {train:.0f} ms  "
-                      f"[{' '.join(used[name])}]", flush=True)
+                overrides = row_overrides(name, args, tmp)
+                for suffix, checkout in trees.items():
+                    label = name + suffix
+                    used[label] = overrides
+                    run_dir = Path(tmp) / f"{label}_{repeat}"
+                    seconds, load = timed([*ROWS[name][0], *common, *overrides, f"hydra.run.dir={run_dir}"], checkout)
+                    runs.setdefault(label, []).append(args.frames / seconds)
+                    collect, train = in_loop_ms(run_dir)
+                    print(f"{label:12s} run {repeat + 1}/{args.repeat}: {runs[label][-1]:7.0f} frames/s "
+                          f"({seconds:.1f} s wall; {load}); per batch in the loop: collect {collect:.0f} ms, "
+                          f"train {train:.0f} ms  [{' '.join(overrides)}]", flush=True)
     fps = {name: float(np.median(values)) for name, values in runs.items()}
     for name, values in runs.items():
-        ratio = f" = {fps[name] / fps['one']:.2f} x one" if "one" in fps and name != "one" else ""
+        ratio = f" = {fps[name] / fps['one']:.2f} x one" if "one" in fps and name in rows and name != "one" else ""
         print(f"{name:12s} median {fps[name]:7.0f} frames/s (min {min(values):.0f}, max {max(values):.0f}, "
               f"{len(values)} runs){ratio}")
+    for suffix in list(trees)[1:]:
+        for name in rows:
+            print(f"{name:12s} this checkout / {args.before}: {fps[name] / fps[name + suffix]:.2f}")
     print(f"{args.frames} frames per row of +exp={args.exp} {' '.join(args.overrides)}, {CORES} cores")
     stage1_rows = {name: value for name, value in fps.items() if not name.startswith("stage2")}
     if len(stage1_rows) > 1:
