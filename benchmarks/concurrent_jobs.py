@@ -6,9 +6,9 @@ lose many times that (thread pools spinning against each other).
 
 Trainings (default): one ``train.py +exp=traj20`` alone, then two started ``--gap``
 seconds apart with default settings (``threads=0``: each picks its threads from the cores
-other processes leave idle). Printed per job, the one started first and the one started
-second: its
-frames/s over its own wall time, start-up included, and its ratio to the job alone (a fair
+other processes leave idle; ``--threads 1``: one-thread lanes, alone too). Printed per
+job, the one started first and the one started second: its frames/s over its own wall
+time, start-up included, and its ratio to the job alone (a fair
 share of 2 cores is 0.5). Evaluations: one
 ``evaluate.py agent=stage1`` job alone, then two together with ``threads`` for two jobs
 and two that each take every core. Run it on an idle machine. The last line is one JSON
@@ -30,10 +30,10 @@ from sda.commands import eval_command, train_command
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def training(out: Path, frames: int) -> subprocess.Popen:
+def training(out: Path, frames: int, threads: int = 0) -> subprocess.Popen:
     return subprocess.Popen(train_command("+exp=traj20", "logger=csv", "logger.progress=false",
                                            f"total_frames={frames}", f"checkpoint_every={frames}",
-                                           f"hydra.run.dir={out}"),
+                                           f"threads={threads}", f"hydra.run.dir={out}"),
                             cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
@@ -70,14 +70,14 @@ def timed(procs) -> float:
     return time.perf_counter() - start
 
 
-def trainings(frames: int, gap: float) -> dict:
+def trainings(frames: int, gap: float, threads: int = 0) -> dict:
     shared = {}
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        (alone,) = wall_fps(frames, started(training(tmp / "alone", frames)))
-        first = started(training(tmp / "first", frames))
+        (alone,) = wall_fps(frames, started(training(tmp / "alone", frames, threads)))
+        first = started(training(tmp / "first", frames, threads))
         time.sleep(gap)
-        second = started(training(tmp / "second", frames))
+        second = started(training(tmp / "second", frames, threads))
         shared["first"], shared["second"] = wall_fps(frames, first, second)
     print(f"one training alone: {alone:.0f} frames/s (wall, start-up included)")
     for name, fps in shared.items():
@@ -105,9 +105,11 @@ def main():
     parser.add_argument("--evaluations", action="store_true", help="two evaluations instead of two trainings")
     parser.add_argument("--frames", type=int, default=81920, help="frames per training")
     parser.add_argument("--gap", type=float, default=2.0, help="seconds between the two trainings' starts")
+    parser.add_argument("--threads", type=int, default=0,
+                        help="threads of every training (0: each picks from the idle cores; 1: one-thread lanes)")
     parser.add_argument("--episodes", type=int, default=10, help="episodes per evaluation")
     args = parser.parse_args()
-    result = evaluations(args.episodes) if args.evaluations else trainings(args.frames, args.gap)
+    result = evaluations(args.episodes) if args.evaluations else trainings(args.frames, args.gap, args.threads)
     print(json.dumps(result))
 
 

@@ -1,0 +1,88 @@
+"""One collection step of the stage-1 policy, three ways, in milliseconds per call on one
+batch of sub-envs: the agent's TensorDict chain (what collection ran before
+``sda.models.collection``), the collection policy the trainer uses now, and (``--compile``)
+its ``CollectionStep`` under ``torch.compile`` (Inductor's CPU backend), with the seconds
+its first call spends compiling.
+
+    python benchmarks/collection_step.py [--threads 2] [--compile] [overrides ...]
+
+Builds the trainer for ``+exp=traj20`` as ``train.py`` does, collects one batch and times
+the policies on its first step (each call on a fresh shallow copy, as the collector does).
+Prints the CPU, its torch capability and each time with its ratio to the chain. Run it on
+an idle machine; the last line is one JSON object of milliseconds per call.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import tempfile
+import time
+from pathlib import Path
+
+import torch
+from hydra import compose, initialize_config_dir
+from tensordict.nn import TensorDictSequential
+
+from sda.config import apply_threads, register_configs, train_config
+from sda.models.collection import CollectionStep
+from sda.train.logs import RunLogger, machine_description
+from sda.train.stage1 import Stage1Trainer
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def per_call_ms(call, calls: int) -> float:
+    for _ in range(10):  # warm-up: oneDNN primitives, allocator
+        call()
+    started = time.perf_counter()
+    for _ in range(calls):
+        call()
+    return (time.perf_counter() - started) / calls * 1000
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--threads", type=int, default=0, help="torch threads (0: automatic)")
+    parser.add_argument("--calls", type=int, default=200)
+    parser.add_argument("--compile", action="store_true", help="also time CollectionStep under torch.compile")
+    parser.add_argument("overrides", nargs="*", help="train.py overrides after +exp=traj20")
+    args = parser.parse_args()
+    register_configs()
+    with initialize_config_dir(str(ROOT / "conf"), version_base=None):
+        cfg = train_config(compose("config", ["+exp=traj20", "logger=csv", "logger.progress=false", "eval_every=0",
+                                              *args.overrides]))
+    threads = apply_threads(args.threads or cfg.threads)
+    with tempfile.TemporaryDirectory() as tmp:
+        trainer = Stage1Trainer(cfg, Path(tmp), RunLogger(Path(tmp), "bench", ["csv"], progress=False))
+        collector = trainer.make_collector()
+        collector.set_seed(0)
+        step = next(iter(collector))[:, 0].clone()
+        collector.shutdown()
+    agent = trainer.agent
+    chain = TensorDictSequential(agent.actor, agent.value_head)
+    fused = CollectionStep(agent)
+    tensors = [step[k] for k in fused.in_keys]
+    ms = {}
+    with torch.no_grad():
+        ms["TensorDict chain (actor + value head)"] = per_call_ms(lambda: chain(step.clone(False)), args.calls)
+        ms["collection policy (sda.models.collection)"] = per_call_ms(
+            lambda: trainer.policy(step.clone(False)), args.calls)
+        ms["CollectionStep alone, on tensors"] = per_call_ms(lambda: fused(*tensors), args.calls)
+        if args.compile:
+            compiled = torch.compile(fused, dynamic=False)
+            started = time.perf_counter()
+            compiled(*tensors)
+            ms["compile: first call (s)"] = time.perf_counter() - started
+            ms["CollectionStep under torch.compile"] = per_call_ms(lambda: compiled(*tensors), args.calls)
+    print(f"{machine_description(cfg.device)}; capability {torch.backends.cpu.get_cpu_capability()}; "
+          f"{threads} threads; +exp=traj20 {' '.join(args.overrides)}: {step.batch_size[0]} sub-envs per call")
+    reference = ms["TensorDict chain (actor + value head)"]
+    for name, value in ms.items():
+        ratio = "" if name.startswith("compile") else f"  ({reference / value:.2f}x the chain's rate)"
+        print(f"  {name:45s} {value:8.2f}{'' if name.startswith('compile') else ' ms'}{ratio}")
+    print(json.dumps({k: round(v, 3) for k, v in ms.items()}))
+
+
+if __name__ == "__main__":
+    main()
