@@ -18,12 +18,11 @@ over seeds (rliable), the robust aggregate beside Welch's test on the means.
 from __future__ import annotations
 
 import argparse
-import csv
 from pathlib import Path
 
 import numpy as np
 
-from sda.eval.runner import read_summary
+from sda.eval.runner import read_episode_rows, read_summary
 from sda.eval.tables import TABLE_METRICS, comparison_table, iqm_table, p_value_table
 from sda.sim.metrics import PAPER_METRICS
 
@@ -89,12 +88,10 @@ def seed_summaries(folder: Path) -> list[dict]:
 def episode_scores(folder: Path, metrics=PAPER_METRICS) -> dict[str, np.ndarray]:
     """metric -> a (training seeds, episodes) matrix of an evaluation's per-episode values,
     seeds in the order the evaluation lists them, episodes by id."""
-    with open(Path(folder) / "episodes.csv") as f:
-        rows = list(csv.DictReader(f))
+    rows = read_episode_rows(folder)
     runs = list(dict.fromkeys(r["run"] for r in rows))
-    by_run = {run: sorted((r for r in rows if r["run"] == run), key=lambda r: int(float(r["episode_id"])))
-              for run in runs}
-    return {k: np.array([[float(r[k]) for r in by_run[run]] for run in runs]) for k in metrics}
+    by_run = {run: sorted((r for r in rows if r["run"] == run), key=lambda r: r["episode_id"]) for run in runs}
+    return {k: np.array([[r[k] for r in by_run[run]] for run in runs], dtype=np.float64) for k in metrics}
 
 
 def paper_rows(table: str, names) -> dict[str, list[dict]]:

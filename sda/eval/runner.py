@@ -140,11 +140,15 @@ def write_evaluation(out: Path, rows: list[dict], summary: dict):
 
 
 def read_evaluation(folder: Path) -> tuple[list[dict], dict]:
-    """What ``write_evaluation`` wrote: the rows, numbers as floats (a float's CSV text
-    reads back exactly), "run" and text columns (the failure cause) as text, and the summary."""
+    """What ``write_evaluation`` wrote: the rows (``read_episode_rows``) and the summary."""
+    return read_episode_rows(folder), read_summary(folder)
+
+
+def read_episode_rows(folder: Path) -> list[dict]:
+    """An evaluation's ``episodes.csv``: numbers as floats (a float's CSV text reads back
+    exactly), "run" and text columns (the failure cause) as text."""
     with open(Path(folder) / "episodes.csv") as f:
-        rows = [{k: v if k == "run" else _number_or_text(v) for k, v in r.items()} for r in csv.DictReader(f)]
-    return rows, read_summary(folder)
+        return [{k: v if k == "run" else _number_or_text(v) for k, v in r.items()} for r in csv.DictReader(f)]
 
 
 def read_summary(folder: Path) -> dict:

@@ -8,7 +8,7 @@ than in its layers: about 5.4 ms a step against 2.3 ms for the same layers calle
 tensors (AMD EPYC, AVX-512, 2 threads; docs/benchmarks.md). ``CollectionStep`` runs those
 same layers, with the same weights, on the tensors the collector's TensorDict holds, and
 one TorchRL ``ProbabilisticActor`` around it samples the action, so PPO reads the same
-keys, values and log-probabilities as from the chain (tests/test_train.py compares them).
+keys, values and log-probabilities as from the chain (tests/test_models.py compares them).
 
 It only computes one step of the recurrent core (the collector's case); the PPO loss
 still runs the chain in TorchRL's recurrent mode over whole sequences.
