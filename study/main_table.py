@@ -1,33 +1,40 @@
-"""Evaluate the study (the paper's main comparison on env=search) and print its table:
-every finished run of the study's sweeps on the same 100 test episodes of env=search,
-deterministic actions, then ``sda.eval.report`` with Welch's t-test of SDA stage 2
-against each row and the paper's Table 1 beside it (written to
-``results/study/table.md``).
+"""Evaluate a comparison of the paper's Table 1 and print its table: every finished run of
+its sweeps on the same 100 test episodes, deterministic actions, then ``sda.eval.report``
+with Welch's t-test of SDA stage 2 against each row, the interquartile mean with 95 %
+stratified-bootstrap intervals, and the paper's Table 1 beside it.
 
-    python train.py -m +sweep=study hydra/launcher=local resume=auto   # train stage 1 (stop and restart at will)
-    python train.py -m +sweep=study_stage2 resume=auto                 # then stage 2 on each SDA run
+Two comparisons (``--study``), each with its sweeps, rows, committed folder and protocol:
+
+* ``habitat`` (the default), the main comparison on Habitat's task: ``sweeps/habitat_main.yaml``
+  (stage 1, 10.24M frames, ``+recipe=habitat_task``) and ``habitat_main_stage2{,_boxes}``,
+  evaluated with ``+protocol=habitat`` into ``results/habitat_main/``;
+* ``search``, the study on the calibrated task: ``sweeps/study.yaml`` (5.12M frames),
+  ``study_stage2.yaml``, then the diagnosis rows ``study_stage2_boxes``,
+  ``study_stage2_dagger``, ``study_paper_frame`` and ``study_hgps``, evaluated with
+  ``+protocol=study`` into ``results/study/``.
+
+    python train.py -m +sweep=habitat_main hydra/launcher=local resume=auto   # stage 1 (stop and restart at will)
+    python train.py -m +sweep=habitat_main_stage2 resume=auto                 # then stage 2 on each SDA run
     python -m study.main_table              # evaluates what is new, keeps the rest
-    python -m study.main_table --redo       # evaluates every row again
+    python -m study.main_table --study search --redo     # the calibrated study, every row again
     python -m study.main_table --episodes 20 env.max_steps=500   # a quick look, in outputs/
     python -m study.main_table --budget     # seed 0 of each row at every snapshot, paired tests
 
-The study's jobs are those of its sweep files (``sweeps/study.yaml``,
-``study_stage2.yaml``, then the diagnosis rows ``study_stage2_boxes``,
-``study_stage2_dagger``, ``study_paper_frame`` and ``study_hgps``), seed by seed; each
-runs in its own directory under ``results/study/``. A finished run is kept weights-only
-(``python -m sda.checkpoint finalize RUN``) before its checkpoint is committed.
+The jobs are those of the sweep files, seed by seed; each runs in its own directory under
+the study's folder. A finished run is kept weights-only (``python -m sda.checkpoint
+finalize RUN``) before its checkpoint is committed.
 
-Only the study's own settings (100 episodes, no override that changes a number) write to
-the committed ``results/study``; any other call writes to
-``outputs/study_eval/<settings>`` (or ``--out DIR``). Each evaluation records its
-settings, and a call never replaces one made with other settings unless ``--replace``
-says so.
+Only a study's own settings (100 episodes, no override that changes a number) write to its
+committed folder; any other call writes to ``outputs/study_eval/<study>_<settings>`` (or
+``--out DIR``). Each evaluation records its settings, and a call never replaces one made
+with other settings unless ``--replace`` says so.
 
-A row is evaluated over its finished training seeds into ``results/study/eval_ROW``: a
-seed that finished since is evaluated alone (one ``evaluate.py`` call) and its episodes
-are added to those of the seeds evaluated before, which are kept (deterministic actions
-on the same episodes give the same numbers again). Unfinished runs are named and left
-out.
+A row is evaluated over its finished training seeds into ``eval_ROW``: a seed that finished
+since is evaluated alone (one ``evaluate.py`` call) and its episodes are added to those of
+the seeds evaluated before, which are kept (deterministic actions on the same episodes give
+the same numbers again). Unfinished runs are named and left out. The summary (mean ± std
+over seeds, ``summary.md``, and the README's block for the study) is written from whatever
+rows are evaluated; the table with the tests once the reference row has a finished run.
 """
 
 from __future__ import annotations
@@ -45,17 +52,14 @@ from sda.checkpoint import frames_of, newest_frames
 from sda.eval.paired import paired_rows, paired_table, read_episodes
 from sda.eval.report import report as report_table
 from sda.eval.report import seed_means
-from sda.eval.runner import STUDY_PROTOCOL, evaluate_with, read_evaluation, read_summary, summary_of, write_evaluation
+from sda.eval.runner import evaluate_with, read_evaluation, read_summary, summary_of, write_evaluation
 from sda.eval.tables import welch
 from sda.models.loading import trained_sensors
 from sda.resources import config_dirs
 from sda.sim.metrics import PAPER_METRICS
+from study.readme import replace_block
 
 ROOT = Path(__file__).resolve().parents[1]  # the checkout: its results/ and runs
-MAIN_SWEEPS = ("study", "study_stage2")  # interleaved seed by seed
-# diagnosis rows, after all of the main ones; boxes first: the best stage 2 so far; the
-# optional privileged Baseline (hGPS) last
-LATER_SWEEPS = ("study_stage2_boxes", "study_stage2_dagger", "study_paper_frame", "study_hgps")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -63,7 +67,6 @@ class Job:
     sweep: str
     exp: str
     seed: int
-    env: str
     run_dir: Path
     total_frames: int
     needs: Path | None  # a stage-1 run that must be finished first
@@ -88,15 +91,16 @@ def sweep_jobs(name: str) -> list[Job]:
                 return ROOT / text
 
             stage1 = cfg.get("stage1_checkpoint")
-            jobs.append(Job(name, exp, int(seed), str(params["env"]), filled(pattern), int(cfg["total_frames"]),
+            jobs.append(Job(name, exp, int(seed), filled(pattern), int(cfg["total_frames"]),
                             filled(stage1) if stage1 else None))
     return jobs
 
 
-def study_queue(main=MAIN_SWEEPS, later=LATER_SWEEPS) -> list[Job]:
-    jobs = [job for name in main for job in sweep_jobs(name)]
-    jobs.sort(key=lambda job: (job.seed, main.index(job.sweep)))  # stable: rows keep their sweep order
-    return jobs + [job for name in later for job in sweep_jobs(name)]
+def study_queue(study: Study) -> list[Job]:
+    """The study's jobs: its main sweeps interleaved seed by seed, then its later ones."""
+    jobs = [job for name in study.main for job in sweep_jobs(name)]
+    jobs.sort(key=lambda job: (job.seed, study.main.index(job.sweep)))  # stable: rows keep their sweep order
+    return jobs + [job for name in study.later for job in sweep_jobs(name)]
 
 
 # table row -> (its eval directory, the runs' exp (run directory prefix), evaluated agent)
@@ -113,6 +117,31 @@ ROWS = {
     "Baseline (GT hGPS)": ("baseline_hgps", "baseline_hgps", "stage1"),  # the paper's name for it
 }
 REFERENCE = "SDA S2"
+
+
+@dataclasses.dataclass(frozen=True)
+class Study:
+    """One comparison: the sweeps that train its runs, its rows (names of ``ROWS``), the
+    folder its runs and evaluations are committed in, and the ``evaluate.py`` overrides
+    that name its test episodes."""
+    main: tuple[str, ...]  # sweeps interleaved seed by seed
+    later: tuple[str, ...]  # diagnosis sweeps, after all of the main ones
+    rows: tuple[str, ...]
+    committed: Path
+    protocol: tuple[str, ...]
+
+
+STUDIES = {
+    "habitat": Study(("habitat_main", "habitat_main_stage2"), ("habitat_main_stage2_boxes",),
+                     ("Baseline", "Baseline+Proximity", "SDA S1 (GT traj)", "no adaptation", "SDA S2",
+                      "SDA S2, DAgger mix + relative + boxes"),
+                     ROOT / "results" / "habitat_main", ("+protocol=habitat",)),
+    # boxes first among the diagnosis rows: the best stage 2 there; the optional privileged
+    # Baseline (hGPS) last
+    "search": Study(("study", "study_stage2"),
+                    ("study_stage2_boxes", "study_stage2_dagger", "study_paper_frame", "study_hgps"),
+                    tuple(ROWS), ROOT / "results" / "study", ("+protocol=study",)),
+}
 # The study's bar, judged on S and SPS (it names those; F and ES, where SDA's lead is on
 # this task, are judged alike) for every stage-2 row: stage 1 above the Baseline (Welch
 # p < GOAL_ALPHA), stage 2 recovering at least half of that gap, stage 2 above z = 0.
@@ -125,7 +154,6 @@ BUDGET_PAIRS = (("SDA S1 (GT traj)", "Baseline"), ("SDA S1 (GT traj)", "no adapt
 
 
 STUDY_EPISODES = 100
-COMMITTED = ROOT / "results" / "study"  # the study's runs and its committed evaluations
 # evaluate.py overrides that change how, not what, is evaluated: the episodes and agents stay the
 # same, and the metrics at most by float rounding (thread count and batch shape; docs/reliability.md)
 NEUTRAL_KEYS = ("threads", "progress", "num_envs")
@@ -138,13 +166,13 @@ def settings_of(episodes: int, overrides=()) -> dict:
     return {"episodes": episodes, "overrides": kept}
 
 
-def default_out(episodes: int, overrides=()) -> Path:
-    """``results/study`` for the study's own settings, else a folder of ``outputs/`` named
-    after them: a quick look can never replace the committed evaluations."""
+def default_out(study: str, episodes: int, overrides=()) -> Path:
+    """The study's committed folder for its own settings, else a folder of ``outputs/``
+    named after them: a quick look can never replace the committed evaluations."""
     settings = settings_of(episodes, overrides)
     if settings == settings_of(STUDY_EPISODES):
-        return COMMITTED
-    tag = f"episodes{episodes}"
+        return STUDIES[study].committed
+    tag = f"{study}_episodes{episodes}"
     if settings["overrides"]:
         tag += "_" + hashlib.sha1(" ".join(settings["overrides"]).encode()).hexdigest()[:8]
     return ROOT / "outputs" / "study_eval" / tag
@@ -188,14 +216,15 @@ def evaluated_runs(eval_dir: Path, settings: dict) -> list[str]:
     return sorted(seed_means(eval_dir))
 
 
-def evaluate(eval_dir: Path, agent: str, runs: list[str], episodes: int, overrides=(), kept=()):
+def evaluate(eval_dir: Path, agent: str, runs: list[str], episodes: int, overrides=(), kept=(),
+             protocol=STUDIES["search"].protocol):
     """Evaluate ``runs`` into a fresh directory beside ``eval_dir``, add the episodes of the
     ``kept`` runs ``eval_dir`` already holds, and only then replace it, so an interrupted
     evaluation never costs the previous one and a new seed costs only its own episodes."""
     fresh = eval_dir.with_name(eval_dir.name + ".new")
     shutil.rmtree(fresh, ignore_errors=True)  # a partial one from an interrupted call
     # the runs are named from the checkout, in the episodes' "run" column too
-    rows, summary = evaluate_with([f"agent={agent}", f"checkpoints=[{','.join(runs)}]", *STUDY_PROTOCOL,
+    rows, summary = evaluate_with([f"agent={agent}", f"checkpoints=[{','.join(runs)}]", *protocol,
                                    f"episodes={episodes}", *trained_sensors(ROOT / runs[0]), *overrides], fresh,
                                   runs_from=ROOT)
     if kept:
@@ -211,34 +240,41 @@ def evaluate(eval_dir: Path, agent: str, runs: list[str], episodes: int, overrid
 
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="python -m study.main_table", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--study", choices=sorted(STUDIES), default="habitat",
+                        help="habitat: the main comparison on Habitat's task; search: the study on env=search")
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--redo", action="store_true", help="evaluate every row again")
     parser.add_argument("overrides", nargs="*", help="more evaluate.py overrides, e.g. env.max_steps=500 for a "
                         "quick look (the evaluations then differ from the study's: use --redo afterwards)")
     parser.add_argument("--budget", action="store_true",
                         help="instead: every snapshot of each row's seed-0 run, and paired tests per budget")
-    parser.add_argument("--out", type=Path, help="where the evaluations and tables go (default: results/study "
-                        "for the study's settings, outputs/study_eval/<settings> for any other)")
+    parser.add_argument("--out", type=Path, help="where the evaluations and tables go (default: the study's "
+                        "committed folder for its settings, outputs/study_eval/<study>_<settings> for any other)")
     parser.add_argument("--replace", action="store_true",
                         help="replace evaluations in --out that were made with other settings")
     args = parser.parse_args(argv)
-    out = args.out or default_out(args.episodes, args.overrides)
+    study = STUDIES[args.study]
+    out = args.out or default_out(args.study, args.episodes, args.overrides)
     print(f"evaluations and tables: {shown(out)}", flush=True)
     if args.budget:
-        print(budget_report(COMMITTED, out, args.episodes, args.overrides, replace=args.replace))
+        print(budget_report(study, out, args.episodes, args.overrides, replace=args.replace))
         return
-    report = study_table(study_queue(), out, args.episodes, args.redo, args.overrides, args.replace)
-    print(report or f"no table yet: the reference row {REFERENCE!r} has no finished run")
+    report = study_table(study, study_queue(study), out, args.episodes, args.redo, args.overrides, args.replace)
+    print(report or f"no table yet: the reference row {REFERENCE!r} has no finished run "
+          f"(the evaluated rows' summary: {shown(out)}/summary.md)")
 
 
-def study_table(jobs, out: Path, episodes: int = STUDY_EPISODES, redo: bool = False, overrides=(),
+def study_table(study: Study, jobs, out: Path, episodes: int = STUDY_EPISODES, redo: bool = False, overrides=(),
                 replace: bool = False) -> str:
-    """Evaluate the rows' finished runs where needed; the table (also ``out/table.md``),
-    or "" while the reference row has no finished run."""
+    """Evaluate the rows' finished runs where needed and write the summary of the evaluated
+    rows (``out/summary.md``, and the README's block when ``out`` is the committed folder);
+    return the table (also ``out/table.md``), or "" while the reference row has no
+    finished run."""
     settings = settings_of(episodes, overrides)
     out.mkdir(parents=True, exist_ok=True)
     table = {}
-    for name, (eval_name, prefix, agent) in ROWS.items():
+    for name in study.rows:
+        eval_name, prefix, agent = ROWS[name]
         done, unfinished = finished_runs(prefix, jobs)
         if unfinished:
             print(f"{name}: left out, unfinished: {', '.join(unfinished)}")
@@ -252,24 +288,26 @@ def study_table(jobs, out: Path, episodes: int = STUDY_EPISODES, redo: bool = Fa
             kept = [run for run in done if run in held] if new else []
             new = new or done  # a run was taken out of the row: every run again
             print(f"{name}: evaluating {', '.join(new)} on {episodes} test episodes", flush=True)
-            evaluate(eval_dir, agent, new, episodes, overrides, kept)
+            evaluate(eval_dir, agent, new, episodes, overrides, kept, study.protocol)
         table[name] = eval_dir
+    per_run = {name: seed_means(folder) for name, folder in table.items()}
+    if per_run:
+        (out / "summary.md").write_text(summary_table(per_run))
+        if out == study.committed:
+            replace_block(*readme_markers(study), summary_table(per_run))
     if REFERENCE not in table:
         return ""
     report = report_table(table, REFERENCE, paper="table1", iqm=True) + "\n"
-    per_run = {name: seed_means(folder) for name, folder in table.items()}
     report += "\n" + goals_table({name: list(runs.values()) for name, runs in per_run.items()}) + "\n"
     report += "\n" + seeds_table(per_run) + "\n"
     (out / "table.md").write_text(report)
-    (out / "summary.md").write_text(summary_table(per_run))
-    if out == COMMITTED:
-        write_readme_results(ROOT / "README.md", summary_table(per_run))
     return report
 
 
-
-
-README_START, README_END = "<!-- results: python -m study.main_table writes this block -->", "<!-- results end -->"
+def readme_markers(study: Study) -> tuple[str, str]:
+    """The comments around a study's results block in the README."""
+    name = next(key for key, value in STUDIES.items() if value == study)
+    return f"<!-- results: python -m study.main_table --study {name} writes this block -->", "<!-- results end -->"
 
 
 def summary_table(per_run: dict[str, dict[str, dict]]) -> str:
@@ -283,16 +321,6 @@ def summary_table(per_run: dict[str, dict[str, dict]]) -> str:
             cells.append(f"{values.mean():.2f}" + (f" ± {values.std(ddof=1):.2f}" if len(values) > 1 else ""))
         lines.append(f"| {name} | {len(runs)} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
-
-
-def write_readme_results(readme: Path, table: str) -> None:
-    """Replace the README's results block (between ``README_START`` and ``README_END``)
-    with ``table``, so the README's summary is never typed by hand."""
-    text = readme.read_text()
-    if README_START not in text or README_END not in text:
-        raise SystemExit(f"{readme} has no results block ({README_START} ... {README_END})")
-    head, rest = text.split(README_START, 1)
-    readme.write_text(head + README_START + "\n" + table + README_END + rest.split(README_END, 1)[1])
 
 
 def seeds_table(per_run: dict[str, dict[str, dict]]) -> str:
@@ -340,13 +368,14 @@ def goals_table(rows: dict[str, list[dict]]) -> str:
 
 
 
-def budget_report(runs: Path, out: Path, episodes: int = STUDY_EPISODES, overrides=(),
-                  seed: int = 0, replace: bool = False) -> str:
+def budget_report(study: Study, out: Path, episodes: int = STUDY_EPISODES, overrides=(),
+                  seed: int = 0, replace: bool = False, runs: Path | None = None) -> str:
     """Does the gap grow with the training budget? Each row's run of ``seed`` (under
-    ``runs``) evaluated at every weights-only snapshot (``snapshot_every``) into
+    ``runs``, default the study's committed folder) evaluated at every weights-only snapshot (``snapshot_every``) into
     ``out/budget/``, then per budget a paired t-test over the same episodes for each of
     ``BUDGET_PAIRS`` (one training seed: a diagnosis, not a claim); written to ``out/budget.md``."""
     settings = settings_of(episodes, overrides)
+    runs = runs or study.committed
     evaluations: dict[int, dict[str, Path]] = {}
     for name, (prefix, agent) in BUDGET_ROWS.items():
         for snapshot in sorted((runs / f"{prefix}_seed{seed}" / "checkpoints" / "snapshots").glob("ckpt_*.pt")):
@@ -355,7 +384,7 @@ def budget_report(runs: Path, out: Path, episodes: int = STUDY_EPISODES, overrid
             check_replaceable(eval_dir, settings, replace)
             if held_settings(eval_dir) != settings:
                 print(f"{name} at {frames:,} frames: evaluating on {episodes} test episodes", flush=True)
-                evaluate(eval_dir, agent, [shown(snapshot)], episodes, overrides)
+                evaluate(eval_dir, agent, [shown(snapshot)], episodes, overrides, protocol=study.protocol)
             evaluations.setdefault(frames, {})[name] = eval_dir
     sections = []
     for frames, rows in sorted(evaluations.items()):

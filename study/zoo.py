@@ -25,6 +25,7 @@ from sda.checkpoint import resolve_checkpoint
 from sda.eval.report import seed_means
 from sda.zoo import REGISTRY_FILE, Registry, ZooEntry, ZooSeed, table
 from study.paper_tables import NOISE_FRAMES, STUDY_FRAMES, STUDY_STAGE2_FRAMES, TABLES, frames_needed
+from study.readme import replace_block
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -257,9 +258,7 @@ def write() -> None:
     zoo = registry()
     zoo.write()
     (ROOT / "results" / "zoo.md").write_text(table(zoo))
-    readme = ROOT / "README.md"
-    head, rest = readme.read_text().split(README_START, 1)
-    readme.write_text(head + README_START + "\n" + summary() + README_END + rest.split(README_END, 1)[1])
+    replace_block(README_START, README_END, summary())
 
 
 def main(argv=None):

@@ -6,7 +6,7 @@
 #   train:    python train.py -m +sweep=study hydra/launcher=local resume=auto
 #             (2 jobs at once, one thread each, seed by seed; stop and start again at will)
 #   stage 2:  python train.py -m +sweep=study_stage2
-#   evaluate: python -m study.main_table          (100 test episodes per row, then the table)
+#   evaluate: python -m study.main_table --study search   (100 test episodes per row, then the table)
 # Budget (measured here): 850-1,000 frames/s per lane with two lanes of one thread on 2 cores, so
 # ~1.5 h per run per lane: the 9 runs ~7 h of the machine; the paper trains 250M frames per run on 4 GPUs.
 defaults:

@@ -2,7 +2,7 @@
 # Stage 2 of the study: the adapter on each SDA stage-1 run of +sweep=study,
 # 1.024M frames each, into results/study/traj20_robot_stage2_seedN.
 #   train:    python train.py -m +sweep=study_stage2 resume=auto   (after +sweep=study)
-#   evaluate: python -m study.main_table
+#   evaluate: python -m study.main_table --study search
 # Budget: 1.024M frames at 446 frames/s (2 threads, benchmarks/train_speed.py) ~40 min per run, longer in a
 # one-thread lane; the paper trains stage 2 for 5M frames.
 defaults:

@@ -9,7 +9,7 @@
 # against the DAgger-mix row: F 0.18 vs 0.09 (p 0.004), CR 0.04 vs 0.13 (p 0.02), ES 0.24 vs
 # 0.14 (p 0.06), S 0.48 vs 0.40 (p 0.2); results/study/stage2_boxes_seed0.md.
 #   train:    python train.py -m +sweep=study_stage2_boxes resume=auto  (after the main sweeps)
-#   evaluate: python -m study.main_table   (row "SDA S2, DAgger mix + relative + boxes")
+#   evaluate: python -m study.main_table --study search   (row "SDA S2, DAgger mix + relative + boxes")
 defaults:
   - /preset/study  # the study's batch shape, CNN, entropy and logger (conf/preset/study.yaml)
   - _self_

@@ -9,7 +9,7 @@
 #   * the MSE is ruled by the far humanoid's large latents (|z| ~ 20 finding, ~ 2 following):
 #     stage2.loss=relative weighs each step's error by its |z|^2.
 #   train:    python train.py -m +sweep=study_stage2_dagger resume=auto  (after the main sweeps)
-#   evaluate: python -m study.main_table   (row "SDA S2, DAgger mix + relative")
+#   evaluate: python -m study.main_table --study search   (row "SDA S2, DAgger mix + relative")
 defaults:
   - /preset/study  # the study's batch shape, CNN, entropy and logger (conf/preset/study.yaml)
   - _self_

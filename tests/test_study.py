@@ -40,7 +40,8 @@ def test_finalize_keeps_the_newest_weights_without_optimiser_and_resume_is_a_no_
 
 def test_the_study_queue_is_the_sweep_files_jobs_seed_by_seed():
     from omegaconf import OmegaConf
-    jobs = evaluate_study.study_queue()
+    study = evaluate_study.STUDIES["search"]
+    jobs = evaluate_study.study_queue(study)
     names = [job.run_dir.name for job in jobs]
     assert names[:4] == ["traj20_robot_seed0", "baseline_seed0", "proximity_seed0", "traj20_robot_stage2_seed0"]
     assert names[-10:] == [f"traj20_robot_stage2_{row}_seed{s}" for row in ("boxes", "dagger") for s in range(3)] + [
@@ -52,8 +53,8 @@ def test_the_study_queue_is_the_sweep_files_jobs_seed_by_seed():
     assert dagger.sweep == "study_stage2_dagger" and dagger.needs == ROOT / "results/study/traj20_robot_seed0"
     stage2 = jobs[3]
     assert stage2.needs == ROOT / "results/study/traj20_robot_seed0" and stage2.total_frames == 1_024_000
-    assert all(job.env == "search" and job.run_dir.parent == ROOT / "results/study" for job in jobs)
-    for name in evaluate_study.MAIN_SWEEPS:  # a multirun of the sweep goes seed by seed too
+    assert all(job.run_dir.parent == ROOT / "results/study" for job in jobs)
+    for name in study.main:  # a multirun of the sweep goes seed by seed too
         params = OmegaConf.load(ROOT / "sweeps" / f"{name}.yaml").hydra.sweeper.params
         assert list(params).index("seed") < list(params).index("+exp"), name
 
@@ -95,6 +96,7 @@ def test_evaluate_study_builds_the_table_from_finished_runs_and_keeps_evaluation
 
     from sda.eval import tables
     monkeypatch.setattr(tables, "IQM_REPS", 200)  # the table's intervals are not what this checks
+    study = evaluate_study.STUDIES["search"]
 
     from sda.eval.runner import read_evaluation
     from sda.train.logs import RunLogger
@@ -107,11 +109,16 @@ def test_evaluate_study_builds_the_table_from_finished_runs_and_keeps_evaluation
         Stage1Trainer(cfg, tmp_path / name, RunLogger(tmp_path / name, name, ["csv"], progress=False)).train()
     stage2(tmp_path, tmp_path / "traj20_robot_seed0", frames=64).train()
     (tmp_path / "stage2").rename(tmp_path / "traj20_robot_stage2_seed0")
-    jobs = [evaluate_study.Job("s", name.rsplit("_seed", 1)[0], 0, "search", tmp_path / name, 64, None)
+    jobs = [evaluate_study.Job("s", name.rsplit("_seed", 1)[0], 0, tmp_path / name, 64, None)
             for name in ("baseline_seed0", "traj20_robot_seed0", "traj20_robot_stage2_seed0")]
-    jobs.append(evaluate_study.Job("s", "proximity", 0, "search", tmp_path / "proximity_seed0", 64, None))
+    jobs.append(evaluate_study.Job("s", "proximity", 0, tmp_path / "proximity_seed0", 64, None))
     quick = ["env.max_steps=30", "num_envs=2"]
-    table = evaluate_study.study_table(jobs, tmp_path, episodes=2, overrides=quick)
+    without_reference = [job for job in jobs if "stage2" not in job.run_dir.name]
+    assert evaluate_study.study_table(study, without_reference, tmp_path / "early", episodes=2, overrides=quick) == ""
+    early = (tmp_path / "early" / "summary.md").read_text()  # the summary of what is evaluated, before the table
+    assert "| Baseline | 1 |" in early and "SDA S2" not in early and not (tmp_path / "early" / "table.md").exists()
+    capsys.readouterr()
+    table = evaluate_study.study_table(study, jobs, tmp_path, episodes=2, overrides=quick)
     out = capsys.readouterr().out
     assert "Baseline+Proximity: left out, unfinished" in out and out.count("evaluating") == 4
     for row in ("Baseline", "SDA S1 (GT traj)", "no adaptation", "SDA S2"):
@@ -122,47 +129,74 @@ def test_evaluate_study_builds_the_table_from_finished_runs_and_keeps_evaluation
     assert f"| SDA S1 (GT traj) | traj20_robot_seed0 | {seed0['S']:.2f} | {seed0['SPS']:.2f} |" in table
     summary = json.loads((tmp_path / "eval_sda_stage2" / "summary.json").read_text())
     assert summary["agent"] == "stage2" and summary["episodes"] == 2
-    evaluate_study.study_table(jobs, tmp_path, episodes=2, overrides=quick)
+    evaluate_study.study_table(study, jobs, tmp_path, episodes=2, overrides=quick)
     assert "evaluating" not in capsys.readouterr().out  # nothing new: the evaluations are kept
     kept = {p: p.read_bytes() for p in tmp_path.glob("eval_*/*") if p.is_file()}
     for other in ({"episodes": 1, "overrides": quick}, {"episodes": 2, "overrides": ["env.max_steps=20"]}):
         with pytest.raises(SystemExit, match="holds an evaluation with 2 episodes .* pass --replace to replace it"):
-            evaluate_study.study_table(jobs, tmp_path, **other)  # other settings never replace these ...
+            evaluate_study.study_table(study, jobs, tmp_path, **other)  # other settings never replace these ...
     assert {p: p.read_bytes() for p in tmp_path.glob("eval_*/*") if p.is_file()} == kept  # ... nor touch a file
 
     # a second seed finishes: only it is evaluated, its episodes added to the kept ones
     Stage1Trainer(config(snapshot_every=64, seed=1), tmp_path / "traj20_robot_seed1",
                   RunLogger(tmp_path / "traj20_robot_seed1", "s1", ["csv"], progress=False)).train()
-    jobs.append(evaluate_study.Job("s", "traj20_robot", 1, "search", tmp_path / "traj20_robot_seed1", 64, None))
+    jobs.append(evaluate_study.Job("s", "traj20_robot", 1, tmp_path / "traj20_robot_seed1", 64, None))
     before = json.loads((tmp_path / "eval_sda_stage1" / "summary.json").read_text())["per_run"]
-    table = evaluate_study.study_table(jobs, tmp_path, episodes=2, overrides=quick)
+    table = evaluate_study.study_table(study, jobs, tmp_path, episodes=2, overrides=quick)
     out = capsys.readouterr().out
     seed1 = str(tmp_path / "traj20_robot_seed1")
     assert out.count("evaluating") == 2 and f"SDA S1 (GT traj): evaluating {seed1} on" in out
     merged = json.loads((tmp_path / "eval_sda_stage1" / "summary.json").read_text())
     assert list(merged["per_run"]) == [*before, seed1] and all(merged["per_run"][r] == before[r] for r in before)
     assert len(read_evaluation(tmp_path / "eval_sda_stage1")[0]) == 4  # 2 runs x 2 episodes
-    evaluate_study.study_table(jobs, tmp_path, episodes=2, redo=True, overrides=quick)
+    evaluate_study.study_table(study, jobs, tmp_path, episodes=2, redo=True, overrides=quick)
     assert json.loads((tmp_path / "eval_sda_stage1" / "summary.json").read_text()) == merged  # = all at once
     distances = [run["TD"] for run in merged["per_run"].values()]  # the seeds' robots walk apart
     assert merged["std"]["TD"] == pytest.approx(np.std(distances, ddof=1)) and merged["std"]["TD"] > 0
     assert f"{np.mean(distances):.2f} ± {np.std(distances, ddof=1):.2f}" in table.split("SDA S1 (GT traj) |")[1]
-    budget = evaluate_study.budget_report(tmp_path, tmp_path, episodes=2, overrides=quick)
+    budget = evaluate_study.budget_report(study, tmp_path, episodes=2, overrides=quick, runs=tmp_path)
     assert "### SDA S1 (GT traj) vs Baseline, 64 frames (seed 0)" in budget
     assert "### SDA S1 (GT traj) vs no adaptation, 64 frames (seed 0)" in budget and "| S |" in budget
     assert (tmp_path / "budget" / "traj20_robot_seed0_64_stage1_zero_z" / "episodes.csv").is_file()
 
 
 def test_only_the_study_settings_write_to_the_committed_results():
-    committed = evaluate_study.COMMITTED
-    assert evaluate_study.default_out(100) == committed
-    assert evaluate_study.default_out(100, ["threads=1", "num_envs=20", "progress=false"]) == committed
-    quick = evaluate_study.default_out(1, ["env.max_steps=20", "threads=1"])
-    assert quick.is_relative_to(evaluate_study.ROOT / "outputs") and quick.name.startswith("episodes1_")
-    assert evaluate_study.default_out(100, ["env.max_steps=20"]) != committed  # an override that changes numbers
-    assert evaluate_study.default_out(1, ["env.max_steps=20"]) != evaluate_study.default_out(1, ["env.max_steps=30"])
-    for folder in committed.glob("eval_*"):  # every committed evaluation is recorded as the study's settings
-        assert evaluate_study.held_settings(folder) == evaluate_study.settings_of(100), folder
+    for name, study in evaluate_study.STUDIES.items():
+        committed = study.committed
+        assert evaluate_study.default_out(name, 100) == committed
+        assert evaluate_study.default_out(name, 100, ["threads=1", "num_envs=20", "progress=false"]) == committed
+        quick = evaluate_study.default_out(name, 1, ["env.max_steps=20", "threads=1"])
+        assert quick.is_relative_to(evaluate_study.ROOT / "outputs") and quick.name.startswith(f"{name}_episodes1_")
+        assert evaluate_study.default_out(name, 100, ["env.max_steps=20"]) != committed  # changes the numbers
+        assert evaluate_study.default_out(name, 1, ["env.max_steps=20"]) != evaluate_study.default_out(
+            name, 1, ["env.max_steps=30"])
+        for folder in committed.glob("eval_*"):  # every committed evaluation is recorded as the study's settings
+            assert evaluate_study.held_settings(folder) == evaluate_study.settings_of(100), folder
+    assert evaluate_study.default_out("habitat", 1) != evaluate_study.default_out("search", 1)
+
+
+def test_each_study_evaluates_on_its_own_task_and_trains_its_rows():
+    """The habitat comparison's jobs are its sweep files' (10.24M frames of stage 1 under
+    +recipe=habitat_task, stage 2 on each SDA run) and it evaluates on env=habitat's test split."""
+    from hydra import compose, initialize_config_dir
+
+    from sda.config import eval_config, register_configs
+    from sda.resources import config_dirs
+    register_configs()
+    study = evaluate_study.STUDIES["habitat"]
+    jobs = evaluate_study.study_queue(study)
+    assert [job.run_dir.name for job in jobs[:4]] == ["baseline_seed0", "proximity_seed0", "traj20_robot_seed0",
+                                                       "traj20_robot_stage2_seed0"]
+    assert len(jobs) == 3 * 4 + 3 and jobs[-1].run_dir.name == "traj20_robot_stage2_boxes_seed2"
+    assert {job.total_frames for job in jobs if "stage2" not in job.run_dir.name} == {10_240_000}
+    assert jobs[3].needs == ROOT / "results/habitat_main/traj20_robot_seed0"
+    for name in study.rows:  # every row's runs come from one of the study's sweeps
+        assert any(job.run_dir.name.rsplit("_seed", 1)[0] == evaluate_study.ROWS[name][1] for job in jobs), name
+    with initialize_config_dir(str(config_dirs()[0]), version_base=None):
+        seen = {name: eval_config(compose("evaluate", [*s.protocol, "episodes=100"]))
+                for name, s in evaluate_study.STUDIES.items()}
+    assert seen["habitat"].env.split == seen["search"].env.split == "test"
+    assert seen["habitat"].env != seen["search"].env and seen["habitat"].num_envs == 10
 
 
 @pytest.mark.slow
@@ -192,14 +226,28 @@ def test_a_row_is_evaluated_with_the_sensors_its_runs_were_trained_with(tmp_path
 
 
 def test_the_readme_results_are_the_summary_the_study_evaluation_writes():
-    """The README's results block is generated (never typed): it equals
-    results/study/summary.md, which equals the summary of the committed evaluations."""
+    """Each study's results block in the README is generated (never typed): it equals the
+    study's summary.md, which equals the summary of its committed evaluations."""
     from sda.eval.report import seed_means
-    root = evaluate_study.ROOT
-    readme = (root / "README.md").read_text()
-    block = readme.split(evaluate_study.README_START + "\n", 1)[1].split(evaluate_study.README_END, 1)[0]
-    summary = (root / "results" / "study" / "summary.md").read_text()
-    assert block == summary
-    per_run = {name: seed_means(root / "results" / "study" / f"eval_{eval_name}")
-               for name, (eval_name, _, _) in evaluate_study.ROWS.items()}
-    assert evaluate_study.summary_table(per_run) == summary
+    from study.readme import block
+    for study in evaluate_study.STUDIES.values():
+        summary = (study.committed / "summary.md").read_text()
+        assert block(*evaluate_study.readme_markers(study)) == summary
+        evaluated = {name: study.committed / f"eval_{evaluate_study.ROWS[name][0]}" for name in study.rows}
+        per_run = {name: seed_means(folder) for name, folder in evaluated.items() if folder.is_dir()}
+        assert per_run and evaluate_study.summary_table(per_run) == summary
+
+
+def test_a_readme_without_the_block_is_refused_and_left_as_it_was(tmp_path):
+    from study.readme import replace_block
+    readme = tmp_path / "README.md"
+    readme.write_text("# no blocks here\n")
+    with pytest.raises(SystemExit, match="has no block <!-- a -->"):
+        replace_block("<!-- a -->", "<!-- end -->", "| x |\n", readme)
+    readme.write_text("<!-- a -->\nold\n")
+    with pytest.raises(SystemExit, match="has no end <!-- end -->"):
+        replace_block("<!-- a -->", "<!-- end -->", "| x |\n", readme)
+    assert readme.read_text() == "<!-- a -->\nold\n"
+    readme.write_text("top\n<!-- a -->\nold\n<!-- end -->\nbottom\n")
+    replace_block("<!-- a -->", "<!-- end -->", "| x |\n", readme)
+    assert readme.read_text() == "top\n<!-- a -->\n| x |\n<!-- end -->\nbottom\n"

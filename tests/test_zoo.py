@@ -93,9 +93,8 @@ def test_a_table_policy_is_evaluated_with_its_table_s_settings(monkeypatch, chec
 
 
 def test_the_readme_and_docs_zoo_tables_are_generated_from_the_registry():
-    readme = (ROOT / "README.md").read_text()
-    block = readme.split(committed.README_START + "\n", 1)[1].split(committed.README_END, 1)[0]
-    assert block == committed.summary()
+    from study.readme import block
+    assert block(committed.README_START, committed.README_END) == committed.summary()
     assert zoo.table(zoo.Registry.read(ROOT / zoo.REGISTRY_FILE)) == (ROOT / "results" / "zoo.md").read_text()
 
 
