@@ -50,6 +50,7 @@ from omegaconf import OmegaConf
 
 from sda.checkpoint import frames_of, newest_frames
 from sda.eval.paired import paired_rows, paired_table, read_episodes
+from sda.eval.plots import compare_runs
 from sda.eval.report import report as report_table
 from sda.eval.report import seed_means
 from sda.eval.runner import evaluate_with, read_evaluation, read_summary, summary_of, write_evaluation
@@ -292,6 +293,9 @@ def study_table(study: Study, jobs, out: Path, episodes: int = STUDY_EPISODES, r
         table[name] = eval_dir
     per_run = {name: seed_means(folder) for name, folder in table.items()}
     if per_run:
+        stage1 = [ROOT / run for name in table if ROWS[name][2] == "stage1"
+                  for run in finished_runs(ROWS[name][1], jobs)[0]]
+        compare_runs(stage1, heldout_figure(study, out), panels=HELDOUT_PANELS)
         (out / "summary.md").write_text(summary_table(per_run))
         if out == study.committed:
             replace_block(*readme_markers(study), summary_table(per_run))
@@ -302,6 +306,17 @@ def study_table(study: Study, jobs, out: Path, episodes: int = STUDY_EPISODES, r
     report += "\n" + seeds_table(per_run) + "\n"
     (out / "table.md").write_text(report)
     return report
+
+
+HELDOUT_PANELS = (("heldout/S", "held-out S"), ("heldout/F", "held-out F"), ("heldout/ES", "held-out ES"))
+
+
+def heldout_figure(study: Study, out: Path) -> Path:
+    """Where the held-out curves of the study's finished stage-1 runs go (each run's own
+    evaluation on val episodes at every ``eval_every``): the docs' assets for the
+    committed evaluations (``docs/assets/<folder>_heldout.png``), else ``out``."""
+    return ROOT / "docs" / "assets" / f"{study.committed.name}_heldout.png" if out == study.committed else (
+        out / "heldout.png")
 
 
 def readme_markers(study: Study) -> tuple[str, str]:

@@ -1,6 +1,6 @@
 import numpy as np
 
-from sda.eval.plots import main, plot_run, read_curve, smooth
+from sda.eval.plots import compare_figure, main, plot_run, read_curve, smooth
 
 
 def test_smooth_is_a_trailing_mean():
@@ -25,3 +25,20 @@ def test_compare_draws_several_runs(tmp_path):
         (scalars / "FD.csv").write_text(f"100,{2.5 + shift}\n200,{2.0 + shift}\n")
     main([str(tmp_path / "a"), str(tmp_path / "b"), "--compare", "--out", str(tmp_path / "c.png")])
     assert (tmp_path / "c.png").stat().st_size > 1000
+
+
+def test_compare_draws_the_named_curves_unsmoothed_when_they_are_few(tmp_path):
+    """Held-out curves (one point per eval_every) are drawn as logged, one panel each."""
+    for name, values in (("a", (0.1, 0.3)), ("b", (0.2, 0.6))):
+        scalars = tmp_path / name / "csv" / "scalars" / "heldout"
+        scalars.mkdir(parents=True)
+        (scalars / "F.csv").write_text(f"1024000,{values[0]}\n2048000,{values[1]}\n")
+        (scalars / "ES.csv").write_text(f"1024000,{values[1]}\n2048000,{values[0]}\n")
+    fig = compare_figure([tmp_path / "a", tmp_path / "b"], panels=[("heldout/F", "F"), ("heldout/ES", "ES")])
+    f_panel, es_panel = fig.axes
+    assert f_panel.get_title() == "F" and es_panel.get_title() == "ES"
+    assert [line.get_label() for line in f_panel.lines] == ["a", "b"]
+    assert f_panel.lines[1].get_ydata().tolist() == [0.2, 0.6] and es_panel.lines[0].get_ydata().tolist() == [0.3, 0.1]
+    runs = [str(tmp_path / "a"), str(tmp_path / "b")]
+    main([*runs, "--compare", "--panels", "heldout/F", "--out", str(tmp_path / "h.png")])
+    assert (tmp_path / "h.png").stat().st_size > 1000

@@ -124,6 +124,7 @@ def test_evaluate_study_builds_the_table_from_finished_runs_and_keeps_evaluation
     for row in ("Baseline", "SDA S1 (GT traj)", "no adaptation", "SDA S2"):
         assert row in table
     assert (tmp_path / "table.md").read_text() == table and "The study's goals" in table
+    assert (tmp_path / "heldout.png").stat().st_size > 1000  # the stage-1 runs' held-out curves
     stage1_means = json.loads((tmp_path / "eval_sda_stage1" / "summary.json").read_text())["per_run"]
     seed0 = next(iter(stage1_means.values()))
     assert f"| SDA S1 (GT traj) | traj20_robot_seed0 | {seed0['S']:.2f} | {seed0['SPS']:.2f} |" in table

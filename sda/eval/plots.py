@@ -5,7 +5,10 @@
 
 ``--compare`` draws several runs in one figure, the way the paper's stage-2 figure
 compares them: the first-encounter step and the following distance (FD, mean distance
-after the first encounter) over training.
+after the first encounter) over training; ``--panels`` names other logged curves, e.g.
+the held-out evaluations every run makes at each ``eval_every``:
+
+    python -m sda.eval.plots RUN_A RUN_B --compare --panels heldout/S,heldout/F,heldout/ES
 """
 
 from __future__ import annotations
@@ -57,21 +60,30 @@ COMPARE_PANELS = (("episode/first_encounter_step", "first-encounter step"),
                   ("episode/FD", "following distance after the first encounter (m)"))
 
 
-def compare_runs(run_dirs: list[Path], out: Path, window: int = 20) -> Path:
-    """First-encounter step and following distance over training, one line per run."""
-    fig = Figure(figsize=(12, 4))
-    axes = fig.subplots(1, len(COMPARE_PANELS))
-    for ax, (name, title) in zip(axes, COMPARE_PANELS):
+def compare_runs(run_dirs: list[Path], out: Path, window: int = 20, panels=COMPARE_PANELS) -> Path:
+    """``compare_figure`` saved to ``out``."""
+    compare_figure(run_dirs, window, panels).savefig(out, dpi=80)
+    return out
+
+
+def compare_figure(run_dirs: list[Path], window: int = 20, panels=COMPARE_PANELS) -> Figure:
+    """Curves of several runs side by side, one line per run, one panel per (logged name,
+    title) of ``panels`` (default: first-encounter step and following distance). A curve
+    with fewer points than ``window`` (a held-out one) is drawn unsmoothed, with markers."""
+    fig = Figure(figsize=(6 * len(panels), 4))
+    axes = np.atleast_1d(fig.subplots(1, len(panels)))
+    for ax, (name, title) in zip(axes, panels):
         for run in run_dirs:
             x, y = read_curve(run, name)
             if len(x):
-                ax.plot(x, smooth(y, window), lw=1.6, label=Path(run).name)
+                ax.plot(x, smooth(y, window), lw=1.6, label=Path(run).name, marker="o" if len(x) < window else None,
+                        ms=3)
         ax.set_title(title)
         ax.set_xlabel("frames")
-        ax.legend(fontsize=8)
+        if ax.lines:
+            ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(out, dpi=80)
-    return out
+    return fig
 
 
 def main(argv=None):
@@ -80,10 +92,15 @@ def main(argv=None):
     parser.add_argument("--compare", action="store_true", help="several runs in one figure")
     parser.add_argument("--out", type=Path, default=None)
     parser.add_argument("--smooth", type=int, default=20)
+    parser.add_argument("--panels", help="with --compare: the logged curves to draw, comma-separated "
+                        "(e.g. heldout/S,heldout/F; default: the first-encounter step and FD)")
     args = parser.parse_args(argv)
     if args.compare:
-        print(compare_runs(args.run_dirs, args.out or Path("compare.png"), args.smooth))
+        panels = [(name, name) for name in args.panels.split(",")] if args.panels else COMPARE_PANELS
+        print(compare_runs(args.run_dirs, args.out or Path("compare.png"), args.smooth, panels))
         return
+    if args.panels:
+        parser.error("--panels goes with --compare")
     if len(args.run_dirs) != 1:
         parser.error("give one run directory, or several with --compare")
     print(plot_run(args.run_dirs[0], args.out or args.run_dirs[0] / "curves.png", args.smooth))
