@@ -1,9 +1,13 @@
 """Where one stage-1 batch goes: collection (simulator, policy inference, the env and
 transform plumbing around them) and the PPO update (advantages, the trunk's forward and
-the loss, backward, the optimiser), in milliseconds per batch of ``+exp=traj20``.
+the loss, backward, the optimiser), in milliseconds per batch of ``+exp=traj20``; with
+``--stage1 RUN`` one stage-2 batch on that stage-1 run (the update: the true latent, the
+replay buffer, the adapter's updates).
 
     python benchmarks/profile_batch.py [--batches 4] [--threads 2] [overrides ...]
     python benchmarks/profile_batch.py model.cnn_channels=4 algo.num_envs=64
+    python benchmarks/profile_batch.py --stage1 results/habitat_main/traj20_robot_seed0 --exp traj20_robot \
+        --threads 1 +recipe=habitat_task
 
 Builds the trainer and its sync collector as ``train.py`` does, plays one batch to warm
 up, then trains ``--batches`` batches (one checkpoint segment, the trainer's own loop) and
@@ -31,6 +35,7 @@ from sda.config import apply_threads, register_configs, train_config
 from sda.models.encoders import compute_dtype
 from sda.train.logs import RunLogger, machine_description
 from sda.train.stage1 import Stage1Trainer
+from sda.train.stage2 import Stage2Trainer
 
 ROOT = Path(__file__).resolve().parents[1]
 # the trainer's logged phase (time/NAME_ms) -> how this table names it
@@ -38,13 +43,17 @@ PHASES = {"simulate": "collect: simulator (step and reset)", "infer": "collect: 
           "plumbing": "collect: env, transforms, TensorDict", "collect": "collect (total)",
           "update_advantages": "train: next values + GAE", "update_loss": "train: trunk forward + loss",
           "update_backward": "train: backward", "update_optimiser": "train: clip + optimiser step",
-          "update": "train (total)"}
+          "update_true_latent": "train: true z of the batch (mu)", "update_buffer": "train: replay buffer in and out",
+          "update_adapter": "train: adapter forward, loss, backward, Adam", "update": "train (total)"}
 
 
 def logged_means(scalars: Path, skip: int) -> dict[str, float]:
-    """The mean of each ``time/NAME_ms`` the trainer logged, after its first ``skip`` batches."""
+    """The mean of each ``time/NAME_ms`` the trainer logged (those of its stage), after its
+    first ``skip`` batches."""
     means = {}
     for name in PHASES:
+        if not (scalars / "time" / f"{name}_ms.csv").is_file():
+            continue
         with open(scalars / "time" / f"{name}_ms.csv") as f:
             values = [float(row[1]) for row in csv.reader(f)][skip:]
         means[PHASES[name]] = statistics.fmean(values)
@@ -55,26 +64,29 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--batches", type=int, default=4)
     parser.add_argument("--threads", type=int, default=0, help="torch threads (0: automatic)")
-    parser.add_argument("overrides", nargs="*", help="train.py overrides after +exp=traj20")
+    parser.add_argument("--exp", default="traj20", help="the conf/exp row (stage 2: the stage-1 run's)")
+    parser.add_argument("--stage1", help="a stage-1 run: profile a stage-2 batch on it instead")
+    parser.add_argument("overrides", nargs="*", help="train.py overrides after +exp=EXP")
     args = parser.parse_args()
     register_configs()
+    stage2 = ["stage=2", f"stage1_checkpoint={args.stage1}"] if args.stage1 else []
     with initialize_config_dir(str(ROOT / "conf"), version_base=None):
-        node = compose("config", ["+exp=traj20", "logger=csv", "logger.progress=false", "eval_every=0",
-                                  *args.overrides])
+        node = compose("config", [f"+exp={args.exp}", "logger=csv", "logger.progress=false", "eval_every=0",
+                                  *stage2, *args.overrides])
     cfg = train_config(node)
     frames = (1 + args.batches) * cfg.frames_per_batch  # the first batch: warm-up, first-call costs
     cfg = dataclasses.replace(cfg, total_frames=frames, checkpoint_every=frames)
     threads = apply_threads(args.threads or cfg.threads)
     with tempfile.TemporaryDirectory() as tmp:
         logger = RunLogger(Path(tmp), "profile", ["csv"], progress=False)
-        Stage1Trainer(cfg, Path(tmp), logger).train()  # one segment, one checkpoint at its end
+        (Stage2Trainer if args.stage1 else Stage1Trainer)(cfg, Path(tmp), logger).train()  # one segment
         per = logged_means(logger.scalars_dir, skip=1)
     per["train: buffer, logging, rest"] = per["train (total)"] - sum(
         v for k, v in per.items() if k.startswith("train:"))
     dtype = compute_dtype(cfg.model.cnn_precision, torch.device(cfg.device))
     print(f"{machine_description(cfg.device)}; capability {torch.backends.cpu.get_cpu_capability()}; "
           f"{threads} threads; model.cnn_precision={cfg.model.cnn_precision} -> {dtype or torch.float32}")
-    print(f"+exp=traj20 {' '.join(args.overrides)}: {cfg.frames_per_batch} frames per batch, "
+    print(f"+exp={args.exp} {' '.join(stage2 + args.overrides)}: {cfg.frames_per_batch} frames per batch, "
           f"{args.batches} batches timed")
     for name in sorted(per, key=lambda k: (k.split(":")[0].split(" ")[0], "(total)" in k, -per[k])):
         print(f"  {name:40s} {per[name]:8.1f} ms")

@@ -292,3 +292,21 @@ def test_the_stage2_policy_acts_as_with_the_recurrent_module_it_replaces(tmp_pat
             actions.append(env.rollout(40, policy, break_when_any_done=False)["action"])
         env.close()
     torch.testing.assert_close(actions[0], actions[1], rtol=0, atol=1e-6)
+
+
+def test_every_stage2_batch_logs_where_its_update_went(tmp_path, stage1_run):
+    """Stage 2 logs the phases stage 1 does (collect = simulate + infer + plumbing) and its
+    update's own sections: the true latent, the replay buffer and the adapter."""
+    import numpy as np
+
+    from sda.eval.plots import read_curve
+    trainer = stage2(tmp_path, stage1_run, frames=128)
+    trainer.train()
+    run = tmp_path / "stage2"
+    phases = {k: read_curve(run, f"time/{k}_ms")[1] for k in ("collect", "simulate", "infer", "plumbing", "update")}
+    assert all(len(v) == 2 and (v > 0).all() for v in phases.values()), phases
+    np.testing.assert_allclose(phases["simulate"] + phases["infer"] + phases["plumbing"], phases["collect"],
+                               rtol=1e-6)
+    sections = {k: read_curve(run, f"time/update_{k}_ms")[1] for k in ("true_latent", "buffer", "adapter")}
+    assert all(len(v) == 2 and (v > 0).all() for v in sections.values()), sections
+    assert (sum(sections.values()) < phases["update"]).all()

@@ -152,19 +152,24 @@ class Stage2Trainer(SegmentedTrainer):
     def train_batch(self, data: TensorDict, bar, collect_seconds: float):
         start = time.perf_counter()
         stats = episode_stats(data)
-        self.buffer.extend(self.samples(data).cpu())
+        with self.timed("true_latent"):
+            samples = self.samples(data).cpu()
+        with self.timed("buffer"):
+            self.buffer.extend(samples)
         sums = dict.fromkeys(("mse", "relative", "cosine"), 0.0)
         for _ in range(self.stage2.updates_per_batch):
-            batch = self.buffer.sample().to(self.device)
-            z_hat = self.psi(batch["features"], batch["actions"])
-            loss = self.latent_loss(z_hat, batch["z"])
-            if not torch.isfinite(loss):
-                raise FloatingPointError(f"adapter loss became {loss.item()} at {self.frames} frames; stopping. "
-                                         f"The last good checkpoint is {self.checkpoints.latest() or 'none'}")
-            self.optim.zero_grad()
-            loss.backward()
-            average_gradients(self.adapter.parameters(), self.ranks)
-            self.optim.step()
+            with self.timed("buffer"):
+                batch = self.buffer.sample().to(self.device)
+            with self.timed("adapter"):  # psi's forward, loss, backward, gradient averaging, Adam
+                z_hat = self.psi(batch["features"], batch["actions"])
+                loss = self.latent_loss(z_hat, batch["z"])
+                if not torch.isfinite(loss):
+                    raise FloatingPointError(f"adapter loss became {loss.item()} at {self.frames} frames; stopping. "
+                                             f"The last good checkpoint is {self.checkpoints.latest() or 'none'}")
+                self.optim.zero_grad()
+                loss.backward()
+                average_gradients(self.adapter.parameters(), self.ranks)
+                self.optim.step()
             for k, v in latent_scores(z_hat.detach(), batch["z"]).items():
                 sums[k] += v
         stats.update({f"train/{k}": v / self.stage2.updates_per_batch for k, v in sums.items()})

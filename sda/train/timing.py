@@ -7,8 +7,8 @@ TensorDict copies, the collector's own bookkeeping); update is everything after 
 arrived (advantages, the PPO or adapter updates, logging). Simulate and infer are counted
 where the collector runs in this process (``algo.collector=sync``); with worker processes
 only collect and update are logged. Within the update, a trainer times its own sections
-(``PhaseClock.section``: stage 1's advantages, loss, backward and optimiser), logged as
-``time/update_<section>_ms``.
+(``PhaseClock.section``: stage 1's advantages, loss, backward and optimiser; stage 2's
+true latent, replay buffer and adapter), logged as ``time/update_<section>_ms``.
 """
 
 from __future__ import annotations
