@@ -5,6 +5,11 @@ its ``CollectionStep`` under ``torch.compile`` (Inductor's CPU backend), with th
 its first call spends compiling.
 
     python benchmarks/collection_step.py [--threads 2] [--compile] [overrides ...]
+    python benchmarks/collection_step.py --stage1 RUN --exp traj20_robot --threads 1 +recipe=habitat_task
+
+With ``--stage1 RUN`` it times one step of the stage-2 collection policy on that stage-1
+run instead, and the adapter psi alone on the same step's histories, in bfloat16 and in
+float32 (``stage2.adapter_precision``).
 
 Builds the trainer for ``+exp=traj20`` as ``train.py`` does, collects one batch and times
 the policies on its first step (each call on a fresh shallow copy, as the collector does).
@@ -25,9 +30,11 @@ from hydra import compose, initialize_config_dir
 from tensordict.nn import TensorDictSequential
 
 from sda.config import apply_threads, register_configs, train_config
+from sda.models.adapter import Adapter
 from sda.models.collection import CollectionStep
 from sda.train.logs import RunLogger, machine_description
 from sda.train.stage1 import Stage1Trainer
+from sda.train.stage2 import Stage2Trainer
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -46,19 +53,29 @@ def main():
     parser.add_argument("--threads", type=int, default=0, help="torch threads (0: automatic)")
     parser.add_argument("--calls", type=int, default=200)
     parser.add_argument("--compile", action="store_true", help="also time CollectionStep under torch.compile")
-    parser.add_argument("overrides", nargs="*", help="train.py overrides after +exp=traj20")
+    parser.add_argument("--exp", default="traj20", help="the conf/exp row (stage 2: the stage-1 run's)")
+    parser.add_argument("--stage1", help="a stage-1 run: time the stage-2 collection policy on it instead")
+    parser.add_argument("overrides", nargs="*", help="train.py overrides after +exp=EXP")
     args = parser.parse_args()
     register_configs()
+    stage2 = ["stage=2", f"stage1_checkpoint={args.stage1}"] if args.stage1 else []
     with initialize_config_dir(str(ROOT / "conf"), version_base=None):
-        cfg = train_config(compose("config", ["+exp=traj20", "logger=csv", "logger.progress=false", "eval_every=0",
-                                              *args.overrides]))
+        cfg = train_config(compose("config", [f"+exp={args.exp}", "logger=csv", "logger.progress=false",
+                                              "eval_every=0", *stage2, *args.overrides]))
     threads = apply_threads(args.threads or cfg.threads)
     with tempfile.TemporaryDirectory() as tmp:
-        trainer = Stage1Trainer(cfg, Path(tmp), RunLogger(Path(tmp), "bench", ["csv"], progress=False))
+        trainer = (Stage2Trainer if args.stage1 else Stage1Trainer)(
+            cfg, Path(tmp), RunLogger(Path(tmp), "bench", ["csv"], progress=False))
         collector = trainer.make_collector()
         collector.set_seed(0)
         step = next(iter(collector))[:, 0].clone()
         collector.shutdown()
+    header = (f"{machine_description(cfg.device)}; capability {torch.backends.cpu.get_cpu_capability()}; "
+              f"{threads} threads; +exp={args.exp} {' '.join(stage2 + args.overrides)}: "
+              f"{step.batch_size[0]} sub-envs per call")
+    if args.stage1:
+        report(header, stage2_ms(trainer, step, args.calls), "stage-2 collection policy (TensorDict chain)")
+        return
     agent = trainer.agent
     chain = TensorDictSequential(agent.actor, agent.value_head)
     fused = CollectionStep(agent)
@@ -75,11 +92,31 @@ def main():
             compiled(*tensors)
             ms["compile: first call (s)"] = time.perf_counter() - started
             ms["CollectionStep under torch.compile"] = per_call_ms(lambda: compiled(*tensors), args.calls)
-    print(f"{machine_description(cfg.device)}; capability {torch.backends.cpu.get_cpu_capability()}; "
-          f"{threads} threads; +exp=traj20 {' '.join(args.overrides)}: {step.batch_size[0]} sub-envs per call")
-    reference = ms["TensorDict chain (actor + value head)"]
+    report(header, ms, "TensorDict chain (actor + value head)")
+
+
+def stage2_ms(trainer, step, calls: int) -> dict[str, float]:
+    """The stage-2 collection policy on one step, and psi alone on that step's histories
+    at each precision (a fresh adapter of the trainer's shape: the time does not depend on
+    the weights)."""
+    adapter = trainer.adapter
+    histories = (step["feature_history"], step["action_history"].unflatten(-1, (adapter.history, -1)))
+    ms = {}
+    with torch.no_grad():
+        ms["stage-2 collection policy (TensorDict chain)"] = per_call_ms(
+            lambda: trainer.policy(step.clone(False)), calls)
+        for precision in ("bfloat16", "float32"):
+            psi = Adapter(adapter.history, adapter.feature_dim, adapter.action_dim, adapter.out.out_features,
+                          adapter.embed.out_features, len(adapter.blocks), adapter.inputs, precision)
+            ms[f"psi alone, {precision}"] = per_call_ms(lambda psi=psi: psi(*histories), calls)
+    return ms
+
+
+def report(header: str, ms: dict[str, float], reference: str) -> None:
+    """Each time with its ratio to ``reference``'s rate; the last line one JSON object."""
+    print(header)
     for name, value in ms.items():
-        ratio = "" if name.startswith("compile") else f"  ({reference / value:.2f}x the chain's rate)"
+        ratio = "" if name.startswith("compile") else f"  ({ms[reference] / value:.2f}x the chain's rate)"
         print(f"  {name:45s} {value:8.2f}{'' if name.startswith('compile') else ' ms'}{ratio}")
     print(json.dumps({k: round(v, 3) for k, v in ms.items()}))
 
