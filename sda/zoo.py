@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from sda.checkpoint import resolve_checkpoint
-from sda.eval.runner import STUDY_PROTOCOL, evaluate_with
+from sda.eval.runner import evaluate_with
 from sda.models.loading import LoadedAgent, load_agent, trained_sensors
 from sda.sim.metrics import PAPER_METRICS
 
@@ -52,6 +52,9 @@ class ZooEntry:
     seeds: dict  # training seed -> ZooSeed
     trained_by: str = ""  # the command or sweep that trained it
     settings: tuple[str, ...] = ()  # evaluate.py overrides its evaluation used (ORCA humanoids)
+    # the evaluation protocol (conf/protocol/NAME.yaml: the task and split) it was scored on:
+    # "study" (env=search, the study and the paper tables) or "habitat" (env=habitat)
+    protocol: str = "study"
 
     def seed(self, seed: int) -> ZooSeed:
         """One training seed; a seed the zoo lacks is refused."""
@@ -61,12 +64,12 @@ class ZooEntry:
 
     def to_json(self) -> dict:
         return {"row": self.row, "agent": self.agent, "trained_by": self.trained_by, "settings": [*self.settings],
-                "seeds": {str(s): vars(z) for s, z in sorted(self.seeds.items())}}
+                "protocol": self.protocol, "seeds": {str(s): vars(z) for s, z in sorted(self.seeds.items())}}
 
     @classmethod
     def from_json(cls, data: dict) -> ZooEntry:
         return cls(data["row"], data["agent"], {int(s): ZooSeed(**z) for s, z in data["seeds"].items()},
-                   data.get("trained_by", ""), tuple(data.get("settings", ())))
+                   data.get("trained_by", ""), tuple(data.get("settings", ())), data.get("protocol", "study"))
 
 
 @dataclass(frozen=True)
@@ -209,7 +212,7 @@ def pack(out: Path, names=None) -> list[Path]:
             sums.append(f"{listed.sha256}  {target.name}\n")
         bundled[name] = ZooEntry(item.row, item.agent,
                                  {s: ZooSeed(bundle_name(name, s), z.sha256, z.metrics) for s, z in item.seeds.items()},
-                                 item.trained_by, item.settings)
+                                 item.trained_by, item.settings, item.protocol)
     (out / "SHA256SUMS").write_text("".join(sums))
     Registry(out / BUNDLE_REGISTRY, bundled).write()
     return written
@@ -222,14 +225,15 @@ def load(name: str, seed: int = 0) -> LoadedAgent:
 
 
 def evaluate(name: str, seed: int = 0, episodes: int = 10, threads: int = 1, overrides=()) -> tuple[list[dict], dict]:
-    """A zoo policy's seed on the first ``episodes`` test episodes of env=search, as its
+    """A zoo policy's seed on the first ``episodes`` test episodes of its task (its
+    protocol: env=search, or env=habitat for the policies of Habitat's task), as its
     registry says it was scored (so its rows equal the committed ones; ORCA humanoids for
     the ORCA policies); ``overrides`` are more evaluate.py settings (``env.max_steps=500``
     for a quick look)."""
     zoo = registry()
-    path = checkpoint(name, seed, zoo)
-    return evaluate_with([f"agent={zoo.entry(name).agent}", f"checkpoints=[{path}]", f"episodes={episodes}",
-                          *STUDY_PROTOCOL, f"threads={threads}", *trained_sensors(path), *zoo.entry(name).settings,
+    path, item = checkpoint(name, seed, zoo), zoo.entry(name)
+    return evaluate_with([f"agent={item.agent}", f"checkpoints=[{path}]", f"episodes={episodes}",
+                          f"+protocol={item.protocol}", f"threads={threads}", *trained_sensors(path), *item.settings,
                           *overrides])
 
 

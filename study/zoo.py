@@ -2,11 +2,14 @@
 
     python -m study.zoo              # write zoo.json, results/zoo.md and the README's zoo block
 
-Each policy names its row of the study's or a paper table's, the agent kind that plays it,
-its runs (under ``results/study/`` or ``results/tables/runs/``; one finished, weights-only
-checkpoint per training seed, with its sha256), the committed evaluation its metrics come
-from, and the sweep file and ``+exp`` row that trained it (``sweeps/NAME.yaml``; every run
-is ``env=search`` with the study's shape, ``conf/preset/study.yaml``). ``zoo.json`` at the
+Each policy names its row of a main comparison's or a paper table's, the agent kind that
+plays it, its runs (under ``results/habitat_main/``, ``results/study/`` or
+``results/tables/runs/``; one finished, weights-only checkpoint per training seed, with its
+sha256), the committed evaluation its metrics come from and the protocol it used, and the
+sweep file and ``+exp`` row that trained it (``sweeps/NAME.yaml``: the main comparison's
+runs are Habitat's task, ``+recipe=habitat_task``, evaluated with ``+protocol=habitat``;
+the study's and the paper tables' are ``env=search`` with the study's shape,
+``conf/preset/study.yaml``). ``zoo.json`` at the
 checkout's root is the registry ``sda.zoo`` reads (``python -m sda.zoo list`` from the
 checkout); ``python -m sda.zoo pack OUT`` makes a release bundle of it.
 """
@@ -42,6 +45,7 @@ class Policy:
     runs: str = "results/study"  # where its run directories are, from the checkout
     settings: tuple[str, ...] = ()  # evaluate.py overrides its committed evaluation used (ORCA humanoids)
     evaluated: str = ""  # the snapshot its committed evaluation loaded (same weights as the run's final file)
+    protocol: str = "study"  # the evaluation protocol its committed evaluation used (conf/protocol/)
 
     def digest(self, seed: int) -> str:
         """The sha256 of this seed's finished checkpoint; a seed the zoo lacks is refused."""
@@ -100,6 +104,13 @@ def policies() -> dict[str, Policy]:
                            1: "cd59de91801bdbf33ed52d2baae44024b748d4992fca1250f352c9c01aae2d30",
                            2: "06b5ddbb9772ed1cdf1f4277033f97ce1d5eee20f7d40ce1944e0d5a4b483692",
                           }),
+        "habitat_baseline": Policy("Baseline on Habitat's task (+recipe=habitat_task, 10.24M frames)", "stage1",
+                                   "baseline", "results/habitat_main/eval_baseline", "habitat_main",
+                                   "+exp=baseline",
+                                   {
+                                    0: "e70dfa2deceb0191ab5059486d00a27218042f27f6eafbfc483688352131f083",
+                                    1: "3a07ea3532ec010c11bf12b00840d1ef00f26b44e1224208dc2747e98ee9e75d",
+                                   }, runs="results/habitat_main", protocol="habitat"),
         "proximity": Policy("Baseline+Proximity", "stage1", "proximity", "results/study/eval_proximity",
                           "study", "+exp=proximity",
                           {
@@ -230,17 +241,20 @@ def registry() -> Registry:
             seeds[seed] = ZooSeed(str(resolve_checkpoint(item.run(seed)).relative_to(ROOT)), digest,
                                   {k: float(v) for k, v in means.items() if math.isfinite(v)})
         entries[name] = ZooEntry(item.row, item.agent, seeds, f"`+sweep={item.sweep}` ({item.overrides})",
-                                 tuple(item.settings))
+                                 tuple(item.settings), item.protocol)
     return Registry(ROOT / REGISTRY_FILE, entries)
 
 
+MAIN_SWEEPS = ("habitat_main", "study")  # the main comparisons' sweeps (study.main_table's STUDIES)
+
+
 def summary() -> str:
-    """The README's short zoo table: the names of the main comparison's policies (the
-    ``study*`` sweeps; the README's results table above it has their metrics), then how
+    """The README's short zoo table: the names of the main comparisons' policies (the
+    ``MAIN_SWEEPS``; the README's results tables above it have their metrics), then how
     many more policies the paper tables add (``results/zoo.md`` lists them all, with metrics)."""
     lines = ["| name | agent | seeds | row | trained by |", "|---|---|---|---|---|"]
     zoo = policies()
-    study = {name: item for name, item in zoo.items() if item.sweep.startswith("study")}
+    study = {name: item for name, item in zoo.items() if item.sweep.startswith(MAIN_SWEEPS)}
     for name, item in study.items():
         lines.append(f"| `{name}` | {item.agent} | {len(item.sha256)} | {item.row} "
                      f"| `+sweep={item.sweep}` ({item.overrides}) |")

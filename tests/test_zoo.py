@@ -24,7 +24,7 @@ def test_the_committed_registry_is_generated_from_the_study_layer_and_lists_ever
     generated = committed.registry()
     on_disk = zoo.registry()
     assert on_disk.entries == generated.entries  # zoo.json is up to date: `python -m study.zoo` wrote it
-    assert sum(len(item.seeds) for item in on_disk.entries.values()) == 51  # every finished run of the study, tables
+    assert sum(len(item.seeds) for item in on_disk.entries.values()) == 53  # every finished run of the study, tables
     zoo.main(["list"])
     out = capsys.readouterr().out
     for name, item in on_disk.entries.items():
@@ -60,7 +60,7 @@ def test_a_file_that_is_not_a_registry_is_refused_by_name(tmp_path, monkeypatch)
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["baseline", "sda_stage1_budget"])
+@pytest.mark.parametrize("name", ["baseline", "sda_stage1_budget", "habitat_baseline"])
 def test_a_zoo_policy_replays_its_committed_test_episodes_exactly(name, checkout_registry):
     """The outcome of each of the first 5 episodes (success, collision, first encounter,
     follow steps) exactly; distances to 1e-4 relative: the committed CSVs were written on
@@ -88,8 +88,13 @@ def test_a_table_policy_is_evaluated_with_its_table_s_settings(monkeypatch, chec
     monkeypatch.setattr(runner, "evaluate", lambda cfg, runs_from: seen.append(cfg) or ([], {}))
     zoo.evaluate("orca_baseline", episodes=1)
     zoo.evaluate("baseline", episodes=1)
+    zoo.evaluate("habitat_baseline", episodes=1)
     assert (seen[0].env.human_avoidance, seen[0].env.waypoint_radius) == ("orca", 0.2)
     assert seen[1].env.human_avoidance == "none"
+    from sda.resources import env_preset
+    from sda.sim.config import make_config
+    # a policy of Habitat's task plays env=habitat's test episodes, as study.main_table scored it
+    assert seen[2].env == make_config(**{**env_preset("habitat"), "split": "test"}) != seen[1].env
 
 
 def test_the_readme_and_docs_zoo_tables_are_generated_from_the_registry():
@@ -102,7 +107,8 @@ def test_the_readme_summary_names_the_study_policies_and_counts_the_rest():
     summary = committed.summary()
     assert "| `sda_stage1` | stage1 | 3 | SDA S1 (GT traj) |" in summary
     assert "| `traj1_robot` |" not in summary  # a paper-table policy: counted, not listed
-    tables = sum(not item.sweep.startswith("study") for item in committed.policies().values())
+    assert "| `habitat_baseline` | stage1 | 2 |" in summary  # the main comparison on Habitat's task
+    tables = sum(not item.sweep.startswith(committed.MAIN_SWEEPS) for item in committed.policies().values())
     assert tables > 0 and f"and {tables} policies of the paper's other tables" in summary
 
 
