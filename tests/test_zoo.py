@@ -175,3 +175,12 @@ def test_a_wheel_user_fetches_a_policy_from_a_release_bundle_checked_by_its_sha2
         assert "no release to download from" in capsys.readouterr().err
     finally:
         server.shutdown()
+
+
+def test_a_registry_written_before_protocols_reads_as_the_study_s_and_round_trips():
+    """Entries of an older zoo.json have no "protocol": they were all scored on env=search."""
+    old = {"row": "r", "agent": "stage1", "seeds": {"0": {"file": "f.pt", "sha256": "ab", "metrics": {"S": 0.5}}}}
+    entry = zoo.ZooEntry.from_json(old)
+    assert entry.protocol == "study" and entry.seed(0).metrics == {"S": 0.5}
+    habitat = zoo.ZooEntry.from_json({**old, "protocol": "habitat"})
+    assert habitat.protocol == "habitat" and zoo.ZooEntry.from_json(habitat.to_json()) == habitat
