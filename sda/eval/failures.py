@@ -11,12 +11,12 @@ episodes beside the paper's shares over its 100 failed episodes; writes
 from __future__ import annotations
 
 import argparse
-import csv
 from collections import Counter
 from pathlib import Path
 
 from matplotlib.figure import Figure  # drawn without pyplot: no global backend is touched
 
+from sda.eval.runner import read_episode_rows
 from sda.sim.failures import FAILURE_CAUSES
 
 CAUSES = [c for c in FAILURE_CAUSES if c != "none"]
@@ -29,7 +29,7 @@ def shares(folder) -> tuple[dict, int]:
     path = Path(folder) / "episodes.csv"
     if not path.is_file():
         raise FileNotFoundError(f"{path} does not exist: run evaluate.py into {folder} first")
-    rows = list(csv.DictReader(open(path)))
+    rows = read_episode_rows(folder)
     if rows and "failure_cause" not in rows[0]:
         raise ValueError(f"{path} has no failure_cause column (an evaluation from before it existed): re-run it")
     counts = Counter(r["failure_cause"] for r in rows if r["failure_cause"] != "none")

@@ -18,13 +18,13 @@ never found) drops that pair.
 from __future__ import annotations
 
 import argparse
-import csv
 from pathlib import Path
 
 import numpy as np
 from scipy import stats
 
 from sda.eval.report import parse_row
+from sda.eval.runner import read_episode_rows
 from sda.eval.tables import TABLE_METRICS
 
 PAIRED_METRICS = (*TABLE_METRICS, "first_encounter_step")
@@ -33,8 +33,7 @@ PAIRED_METRICS = (*TABLE_METRICS, "first_encounter_step")
 def read_episodes(folder: Path, run: str | None = None) -> dict[int, dict]:
     """episode id -> its metrics, from an evaluation of one run, or of ``run`` (the run
     column's value, as the evaluation's ``checkpoints`` named it) among several."""
-    with open(Path(folder) / "episodes.csv") as f:
-        rows = list(csv.DictReader(f))
+    rows = read_episode_rows(folder)
     runs = {r["run"] for r in rows}
     if run is not None:
         if run not in runs:
@@ -44,7 +43,7 @@ def read_episodes(folder: Path, run: str | None = None) -> dict[int, dict]:
         raise ValueError(f"{folder} holds {len(runs)} runs ({sorted(runs)}); name the one to compare "
                          "(--run-a / --run-b)")
     place = ("scene_index",) if rows and "scene_index" in rows[0] else ()  # older evaluations lack it
-    return {int(float(r["episode_id"])): {k: float(r[k]) for k in (*PAIRED_METRICS, *place)} for r in rows}
+    return {int(r["episode_id"]): {k: float(r[k]) for k in (*PAIRED_METRICS, *place)} for r in rows}
 
 
 def paired_rows(a: dict[int, dict], b: dict[int, dict]) -> list[dict]:
