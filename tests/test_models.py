@@ -250,3 +250,17 @@ def test_the_collection_policy_writes_what_the_agent_s_modules_write(privileged,
     with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
         torch.testing.assert_close(fused(restarted)["loc"], fused(td.clone())["loc"])
 
+
+
+@pytest.mark.parametrize("precision", ["auto", "bfloat16", "float32"])
+@pytest.mark.parametrize("detector", ["boxes", "box_image"])
+def test_torch_compile_traces_the_perception_encoder_as_one_graph(precision, detector):
+    """``compute_dtype`` is a constant to torch.compile: the encoder's forward, autocast
+    block included, traces without a graph break (dynamo only; nothing is compiled)."""
+    from sda.models.encoders import PerceptionEncoder
+    encoder = PerceptionEncoder(1, 12, 16, 4, 8, 5, precision=precision, detector=detector)
+    depth, bbox = torch.rand(3, 1, 12, 16), torch.rand(3, 1, 5)  # 3 frames of one camera
+    explained = torch._dynamo.explain(encoder)(depth, bbox)
+    torch._dynamo.reset()
+    assert explained.graph_break_count == 0, [b.reason for b in explained.break_reasons]
+    assert explained.graph_count == 1

@@ -75,8 +75,12 @@ def auto_bfloat16(device_type: str) -> bool:
     return chosen
 
 
+@torch.compiler.assume_constant_result
 def compute_dtype(precision: str, device: torch.device) -> torch.dtype | None:
-    """The dtype a module set to ``precision`` (a key of PRECISIONS) computes in on ``device``."""
+    """The dtype a module set to ``precision`` (a key of PRECISIONS) computes in on ``device``.
+    Fixed for a process (the device's capability and ``SDA_AUTO_PRECISION``), so
+    ``torch.compile`` takes it as a constant instead of breaking the graph at the cached,
+    logging ``auto_bfloat16`` (benchmarks/compile_encoder.py)."""
     dtype = PRECISIONS[precision]
     if dtype == "auto":
         return torch.bfloat16 if auto_bfloat16(device.type) else None
