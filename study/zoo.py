@@ -111,6 +111,12 @@ def policies() -> dict[str, Policy]:
                                     0: "e70dfa2deceb0191ab5059486d00a27218042f27f6eafbfc483688352131f083",
                                     1: "3a07ea3532ec010c11bf12b00840d1ef00f26b44e1224208dc2747e98ee9e75d",
                                    }, runs="results/habitat_main", protocol="habitat"),
+        "habitat_sda_stage1": Policy("SDA S1 (GT traj) on Habitat's task (+recipe=habitat_task, 10.24M frames)",
+                                     "stage1", "traj20_robot", "results/habitat_main/eval_sda_stage1", "habitat_main",
+                                     "+exp=traj20_robot",
+                                     {
+                                      0: "a9d3ec9b4898777f994a534dadad4597e581f861bc13f8053a2e2bcc3258edf9",
+                                     }, runs="results/habitat_main", protocol="habitat"),
         "proximity": Policy("Baseline+Proximity", "stage1", "proximity", "results/study/eval_proximity",
                           "study", "+exp=proximity",
                           {
