@@ -60,7 +60,7 @@ def test_a_file_that_is_not_a_registry_is_refused_by_name(tmp_path, monkeypatch)
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["baseline", "sda_stage1_budget", "habitat_baseline"])
+@pytest.mark.parametrize("name", ["baseline", "sda_stage1_budget", "habitat_baseline", "habitat_sda_stage1"])
 def test_a_zoo_policy_replays_its_committed_test_episodes_exactly(name, checkout_registry):
     """The outcome of each of the first 5 episodes (success, collision, first encounter,
     follow steps) exactly; distances to 1e-4 relative: the committed CSVs were written on
