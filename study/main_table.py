@@ -97,13 +97,6 @@ def sweep_jobs(name: str) -> list[Job]:
     return jobs
 
 
-def study_queue(study: Study) -> list[Job]:
-    """The study's jobs: its main sweeps interleaved seed by seed, then its later ones."""
-    jobs = [job for name in study.main for job in sweep_jobs(name)]
-    jobs.sort(key=lambda job: (job.seed, study.main.index(job.sweep)))  # stable: rows keep their sweep order
-    return jobs + [job for name in study.later for job in sweep_jobs(name)]
-
-
 # table row -> (its eval directory, the runs' exp (run directory prefix), evaluated agent)
 ROWS = {
     "Baseline": ("baseline", "baseline", "stage1"),
@@ -143,6 +136,15 @@ STUDIES = {
                     ("study_stage2_boxes", "study_stage2_dagger", "study_paper_frame", "study_hgps"),
                     tuple(ROWS), ROOT / "results" / "study", ("+protocol=study",)),
 }
+
+
+def study_queue(study: Study) -> list[Job]:
+    """The study's jobs: its main sweeps interleaved seed by seed, then its later ones."""
+    jobs = [job for name in study.main for job in sweep_jobs(name)]
+    jobs.sort(key=lambda job: (job.seed, study.main.index(job.sweep)))  # stable: rows keep their sweep order
+    return jobs + [job for name in study.later for job in sweep_jobs(name)]
+
+
 # The study's bar, judged on S and SPS (it names those; F and ES, where SDA's lead is on
 # this task, are judged alike) for every stage-2 row: stage 1 above the Baseline (Welch
 # p < GOAL_ALPHA), stage 2 recovering at least half of that gap, stage 2 above z = 0.
