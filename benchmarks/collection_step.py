@@ -26,26 +26,15 @@ import time
 from pathlib import Path
 
 import torch
-from hydra import compose, initialize_config_dir
+from common import per_call_ms, trainer_config
 from tensordict.nn import TensorDictSequential
 
-from sda.config import apply_threads, register_configs, train_config
+from sda.config import apply_threads
 from sda.models.adapter import Adapter
 from sda.models.collection import CollectionStep
 from sda.train.logs import RunLogger, machine_description
 from sda.train.stage1 import Stage1Trainer
 from sda.train.stage2 import Stage2Trainer
-
-ROOT = Path(__file__).resolve().parents[1]
-
-
-def per_call_ms(call, calls: int) -> float:
-    for _ in range(10):  # warm-up: oneDNN primitives, allocator
-        call()
-    started = time.perf_counter()
-    for _ in range(calls):
-        call()
-    return (time.perf_counter() - started) / calls * 1000
 
 
 def main():
@@ -57,11 +46,7 @@ def main():
     parser.add_argument("--stage1", help="a stage-1 run: time the stage-2 collection policy on it instead")
     parser.add_argument("overrides", nargs="*", help="train.py overrides after +exp=EXP")
     args = parser.parse_args()
-    register_configs()
-    stage2 = ["stage=2", f"stage1_checkpoint={args.stage1}"] if args.stage1 else []
-    with initialize_config_dir(str(ROOT / "conf"), version_base=None):
-        cfg = train_config(compose("config", [f"+exp={args.exp}", "logger=csv", "logger.progress=false",
-                                              "eval_every=0", *stage2, *args.overrides]))
+    cfg, stage2 = trainer_config(args.exp, args.stage1, args.overrides)
     threads = apply_threads(args.threads or cfg.threads)
     with tempfile.TemporaryDirectory() as tmp:
         trainer = (Stage2Trainer if args.stage1 else Stage1Trainer)(

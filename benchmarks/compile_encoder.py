@@ -17,9 +17,9 @@ from __future__ import annotations
 import argparse
 import json
 import time
-from pathlib import Path
 
 import torch
+from common import ROOT, per_call_ms
 from hydra import compose, initialize_config_dir
 
 from sda.config import apply_threads, register_configs, train_config
@@ -27,16 +27,6 @@ from sda.models.config import ObsShape
 from sda.models.policy import build_agent
 from sda.train.logs import machine_description
 from sda.transforms import make_env
-
-ROOT = Path(__file__).resolve().parents[1]
-
-
-def per_call_ms(call, calls: int) -> float:
-    call()
-    started = time.perf_counter()
-    for _ in range(calls):
-        call()
-    return (time.perf_counter() - started) / calls * 1000
 
 
 def main():
@@ -71,8 +61,8 @@ def main():
     step(compiled)
     ms = {"compile: first call (s)": time.perf_counter() - started}
     for _ in range(2):  # interleaved, so a drift of the machine touches both alike
-        ms.setdefault("eager", []).append(per_call_ms(lambda: step(encoder), args.calls))
-        ms.setdefault("compiled", []).append(per_call_ms(lambda: step(compiled), args.calls))
+        ms.setdefault("eager", []).append(per_call_ms(lambda: step(encoder), args.calls, warmup=1))
+        ms.setdefault("compiled", []).append(per_call_ms(lambda: step(compiled), args.calls, warmup=1))
     eager, fast = min(ms["eager"]), min(ms["compiled"])
     print(f"{machine_description(cfg.device)}; capability {torch.backends.cpu.get_cpu_capability()}; {threads} "
           f"threads; {' '.join(args.overrides)}: perception encoder, {args.minibatch} frames of "

@@ -29,15 +29,14 @@ import tempfile
 from pathlib import Path
 
 import torch
-from hydra import compose, initialize_config_dir
+from common import trainer_config
 
-from sda.config import apply_threads, register_configs, train_config
+from sda.config import apply_threads
 from sda.models.encoders import compute_dtype
 from sda.train.logs import RunLogger, machine_description
 from sda.train.stage1 import Stage1Trainer
 from sda.train.stage2 import Stage2Trainer
 
-ROOT = Path(__file__).resolve().parents[1]
 # the trainer's logged phase (time/NAME_ms) -> how this table names it
 PHASES = {"simulate": "collect: simulator (step and reset)", "infer": "collect: policy inference",
           "plumbing": "collect: env, transforms, TensorDict", "collect": "collect (total)",
@@ -68,12 +67,7 @@ def main():
     parser.add_argument("--stage1", help="a stage-1 run: profile a stage-2 batch on it instead")
     parser.add_argument("overrides", nargs="*", help="train.py overrides after +exp=EXP")
     args = parser.parse_args()
-    register_configs()
-    stage2 = ["stage=2", f"stage1_checkpoint={args.stage1}"] if args.stage1 else []
-    with initialize_config_dir(str(ROOT / "conf"), version_base=None):
-        node = compose("config", [f"+exp={args.exp}", "logger=csv", "logger.progress=false", "eval_every=0",
-                                  *stage2, *args.overrides])
-    cfg = train_config(node)
+    cfg, stage2 = trainer_config(args.exp, args.stage1, args.overrides)
     frames = (1 + args.batches) * cfg.frames_per_batch  # the first batch: warm-up, first-call costs
     cfg = dataclasses.replace(cfg, total_frames=frames, checkpoint_every=frames)
     threads = apply_threads(args.threads or cfg.threads)
