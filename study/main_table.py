@@ -53,7 +53,7 @@ from sda.eval.paired import paired_rows, paired_table, read_episodes
 from sda.eval.plots import compare_runs
 from sda.eval.report import report as report_table
 from sda.eval.report import seed_means
-from sda.eval.runner import evaluate_with, read_evaluation, read_summary, summary_of, write_evaluation
+from sda.eval.runner import STUDY_PROTOCOL, evaluate_with, read_evaluation, read_summary, summary_of, write_evaluation
 from sda.eval.tables import welch
 from sda.models.loading import trained_sensors
 from sda.resources import config_dirs
@@ -118,6 +118,7 @@ class Study:
     """One comparison: the sweeps that train its runs, its rows (names of ``ROWS``), the
     folder its runs and evaluations are committed in, and the ``evaluate.py`` overrides
     that name its test episodes."""
+    name: str  # ``--study NAME``
     main: tuple[str, ...]  # sweeps interleaved seed by seed
     later: tuple[str, ...]  # diagnosis sweeps, after all of the main ones
     rows: tuple[str, ...]
@@ -125,17 +126,17 @@ class Study:
     protocol: tuple[str, ...]
 
 
-STUDIES = {
-    "habitat": Study(("habitat_main", "habitat_main_stage2"), ("habitat_main_stage2_boxes",),
-                     ("Baseline", "Baseline+Proximity", "SDA S1 (GT traj)", "no adaptation", "SDA S2",
-                      "SDA S2, DAgger mix + relative + boxes"),
-                     ROOT / "results" / "habitat_main", ("+protocol=habitat",)),
+STUDIES = {study.name: study for study in (
+    Study("habitat", ("habitat_main", "habitat_main_stage2"), ("habitat_main_stage2_boxes",),
+          ("Baseline", "Baseline+Proximity", "SDA S1 (GT traj)", "no adaptation", "SDA S2",
+           "SDA S2, DAgger mix + relative + boxes"),
+          ROOT / "results" / "habitat_main", ("+protocol=habitat",)),
     # boxes first among the diagnosis rows: the best stage 2 there; the optional privileged
     # Baseline (hGPS) last
-    "search": Study(("study", "study_stage2"),
-                    ("study_stage2_boxes", "study_stage2_dagger", "study_paper_frame", "study_hgps"),
-                    tuple(ROWS), ROOT / "results" / "study", ("+protocol=study",)),
-}
+    Study("search", ("study", "study_stage2"),
+          ("study_stage2_boxes", "study_stage2_dagger", "study_paper_frame", "study_hgps"),
+          tuple(ROWS), ROOT / "results" / "study", STUDY_PROTOCOL),
+)}
 
 
 def study_queue(study: Study) -> list[Job]:
@@ -220,7 +221,7 @@ def evaluated_runs(eval_dir: Path, settings: dict) -> list[str]:
 
 
 def evaluate(eval_dir: Path, agent: str, runs: list[str], episodes: int, overrides=(), kept=(),
-             protocol=STUDIES["search"].protocol):
+             protocol=STUDY_PROTOCOL):
     """Evaluate ``runs`` into a fresh directory beside ``eval_dir``, add the episodes of the
     ``kept`` runs ``eval_dir`` already holds, and only then replace it, so an interrupted
     evaluation never costs the previous one and a new seed costs only its own episodes."""
@@ -275,7 +276,7 @@ def study_table(study: Study, jobs, out: Path, episodes: int = STUDY_EPISODES, r
     finished run."""
     settings = settings_of(episodes, overrides)
     out.mkdir(parents=True, exist_ok=True)
-    table = {}
+    table, stage1 = {}, []
     for name in study.rows:
         eval_name, prefix, agent = ROWS[name]
         done, unfinished = finished_runs(prefix, jobs)
@@ -293,14 +294,14 @@ def study_table(study: Study, jobs, out: Path, episodes: int = STUDY_EPISODES, r
             print(f"{name}: evaluating {', '.join(new)} on {episodes} test episodes", flush=True)
             evaluate(eval_dir, agent, new, episodes, overrides, kept, study.protocol)
         table[name] = eval_dir
+        stage1 += [ROOT / run for run in done] if agent == "stage1" else []
     per_run = {name: seed_means(folder) for name, folder in table.items()}
     if per_run:
-        stage1 = [ROOT / run for name in table if ROWS[name][2] == "stage1"
-                  for run in finished_runs(ROWS[name][1], jobs)[0]]
         compare_runs(stage1, heldout_figure(study, out), panels=HELDOUT_PANELS)
-        (out / "summary.md").write_text(summary_table(per_run))
+        summary = summary_table(per_run)
+        (out / "summary.md").write_text(summary)
         if out == study.committed:
-            replace_block(*readme_markers(study), summary_table(per_run))
+            replace_block(*readme_markers(study), summary)
     if REFERENCE not in table:
         return ""
     report = report_table(table, REFERENCE, paper="table1", iqm=True) + "\n"
@@ -323,8 +324,8 @@ def heldout_figure(study: Study, out: Path) -> Path:
 
 def readme_markers(study: Study) -> tuple[str, str]:
     """The comments around a study's results block in the README."""
-    name = next(key for key, value in STUDIES.items() if value == study)
-    return f"<!-- results: python -m study.main_table --study {name} writes this block -->", "<!-- results end -->"
+    return (f"<!-- results: python -m study.main_table --study {study.name} writes this block -->",
+            "<!-- results end -->")
 
 
 def summary_table(per_run: dict[str, dict[str, dict]]) -> str:
