@@ -117,6 +117,25 @@ def policies() -> dict[str, Policy]:
                                      {
                                       0: "a9d3ec9b4898777f994a534dadad4597e581f861bc13f8053a2e2bcc3258edf9",
                                      }, runs="results/habitat_main", protocol="habitat"),
+        "habitat_proximity": Policy("Baseline+Proximity on Habitat's task (+recipe=habitat_task, 10.24M frames)",
+                                    "stage1", "proximity", "results/habitat_main/eval_proximity", "habitat_main",
+                                    "+exp=proximity",
+                                    {
+                                     0: "d54e5c2be01df31241328e0ab7cb21b567682e8852bba6d16526d841737776bf",
+                                    }, runs="results/habitat_main", protocol="habitat"),
+        "habitat_sda_stage2": Policy("SDA S2 on Habitat's task (the paper's recipe, 1.024M frames on SDA S1)",
+                                     "stage2", "traj20_robot_stage2", "results/habitat_main/eval_sda_stage2",
+                                     "habitat_main_stage2", "+exp=traj20_robot stage=2",
+                                     {
+                                      0: "ebb79834a7cf44557640eb7a1cc6b7fe6a9ed11deb468a734f82e3fbc266c56b",
+                                     }, runs="results/habitat_main", protocol="habitat"),
+        "habitat_sda_stage2_boxes": Policy("SDA S2 on Habitat's task (DAgger mix + relative + boxes, 1.024M frames "
+                                           "on SDA S1)", "stage2", "traj20_robot_stage2_boxes",
+                                           "results/habitat_main/eval_sda_stage2_boxes", "habitat_main_stage2_boxes",
+                                           "+exp=traj20_robot stage=2",
+                                           {
+                                            0: "c375a032a51981a75419780564c5855e57365abd215dbcab5bc0f9cd8ab34ba3",
+                                           }, runs="results/habitat_main", protocol="habitat"),
         "proximity": Policy("Baseline+Proximity", "stage1", "proximity", "results/study/eval_proximity",
                           "study", "+exp=proximity",
                           {

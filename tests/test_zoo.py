@@ -24,7 +24,7 @@ def test_the_committed_registry_is_generated_from_the_study_layer_and_lists_ever
     generated = committed.registry()
     on_disk = zoo.registry()
     assert on_disk.entries == generated.entries  # zoo.json is up to date: `python -m study.zoo` wrote it
-    assert sum(len(item.seeds) for item in on_disk.entries.values()) == 54  # every finished run of the study, tables
+    assert sum(len(item.seeds) for item in on_disk.entries.values()) == 57  # every finished run of the study, tables
     zoo.main(["list"])
     out = capsys.readouterr().out
     for name, item in on_disk.entries.items():
@@ -60,7 +60,8 @@ def test_a_file_that_is_not_a_registry_is_refused_by_name(tmp_path, monkeypatch)
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["baseline", "sda_stage1_budget", "habitat_baseline", "habitat_sda_stage1"])
+@pytest.mark.parametrize("name", ["baseline", "sda_stage1_budget", "habitat_baseline", "habitat_sda_stage1",
+                                  "habitat_sda_stage2"])
 def test_a_zoo_policy_replays_its_committed_test_episodes_exactly(name, checkout_registry):
     """The outcome of each of the first 5 episodes (success, collision, first encounter,
     follow steps) exactly; distances to 1e-4 relative: the committed CSVs were written on
