@@ -50,7 +50,7 @@ from omegaconf import OmegaConf
 
 from sda.checkpoint import frames_of, newest_frames
 from sda.eval.paired import paired_rows, paired_table, read_episodes
-from sda.eval.plots import compare_runs
+from sda.eval.plots import compare_runs, read_curve
 from sda.eval.report import report as report_table
 from sda.eval.report import seed_means
 from sda.eval.runner import STUDY_PROTOCOL, evaluate_with, read_evaluation, read_summary, summary_of, write_evaluation
@@ -297,7 +297,7 @@ def study_table(study: Study, jobs, out: Path, episodes: int = STUDY_EPISODES, r
         stage1 += [ROOT / run for run in done] if agent == "stage1" else []
     per_run = {name: seed_means(folder) for name, folder in table.items()}
     if per_run:
-        compare_runs(stage1, heldout_figure(study, out), panels=HELDOUT_PANELS)
+        draw_heldout(stage1, heldout_figure(study, out))
         summary = summary_table(per_run)
         (out / "summary.md").write_text(summary)
         if out == study.committed:
@@ -312,6 +312,16 @@ def study_table(study: Study, jobs, out: Path, episodes: int = STUDY_EPISODES, r
 
 
 HELDOUT_PANELS = (("heldout/S", "held-out S"), ("heldout/F", "held-out F"), ("heldout/ES", "held-out ES"))
+
+
+def draw_heldout(runs: list[Path], figure: Path) -> None:
+    """Draw the held-out curves of the runs that logged them (trained with ``eval_every``
+    > 0); where none did (the env=search study's runs), no figure is written."""
+    logged = [run for run in runs if len(read_curve(run, HELDOUT_PANELS[0][0])[0])]
+    if logged:
+        compare_runs(logged, figure, panels=HELDOUT_PANELS)
+    else:
+        print(f"no finished stage-1 run logged {HELDOUT_PANELS[0][0]}: {figure} not drawn")
 
 
 def heldout_figure(study: Study, out: Path) -> Path:

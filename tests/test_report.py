@@ -32,6 +32,8 @@ def test_the_report_tests_each_row_against_the_reference_and_prints_the_paper(tm
     assert lines[3].startswith("| SDA S2 | 3 | 0.90 ± 0.02* |")  # significant
     assert lines[4].startswith("| Other | 3 | 0.50 ± 0.10 |")  # not significant: no mark
     assert "| SDA S2 (paper) | 0.91 | 0.45 | 0.39 | 0.57 |" in text  # published means: no spread, no count
+    published = text.split("The paper's table1 (published means) beside our Baseline:", 1)[1]
+    assert "| Baseline (ours) | 0.50 ± 0.02 |" in published  # ours, named apart from the paper's rows
     main([f"Baseline={base}", f"SDA S2={sda}", "--reference", "Baseline", "--format", "latex"])
     assert r"\begin{tabular}" in capsys.readouterr().out
     main([f"Baseline={base}", f"Other={close}", "--reference", "Baseline", "--p-values"])

@@ -124,14 +124,18 @@ def test_evaluate_study_builds_the_table_from_finished_runs_and_keeps_evaluation
     for row in ("Baseline", "SDA S1 (GT traj)", "no adaptation", "SDA S2"):
         assert row in table
     assert (tmp_path / "table.md").read_text() == table and "The study's goals" in table
-    assert (tmp_path / "heldout.png").stat().st_size > 1000  # the stage-1 runs' held-out curves
+    assert not (tmp_path / "heldout.png").exists()  # these runs logged no held-out evaluation: no empty figure
     stage1_means = json.loads((tmp_path / "eval_sda_stage1" / "summary.json").read_text())["per_run"]
     seed0 = next(iter(stage1_means.values()))
     assert f"| SDA S1 (GT traj) | traj20_robot_seed0 | {seed0['S']:.2f} | {seed0['SPS']:.2f} |" in table
     summary = json.loads((tmp_path / "eval_sda_stage2" / "summary.json").read_text())
     assert summary["agent"] == "stage2" and summary["episodes"] == 2
+    heldout = tmp_path / "traj20_robot_seed0" / "csv" / "scalars" / "heldout"
+    heldout.mkdir(parents=True)
+    (heldout / "S.csv").write_text("32,0.25\n64,0.5\n")
     evaluate_study.study_table(study, jobs, tmp_path, episodes=2, overrides=quick)
     assert "evaluating" not in capsys.readouterr().out  # nothing new: the evaluations are kept
+    assert (tmp_path / "heldout.png").stat().st_size > 1000  # the curve of the run that logged one
     kept = {p: p.read_bytes() for p in tmp_path.glob("eval_*/*") if p.is_file()}
     for other in ({"episodes": 1, "overrides": quick}, {"episodes": 2, "overrides": ["env.max_steps=20"]}):
         with pytest.raises(SystemExit, match="holds an evaluation with 2 episodes .* pass --replace to replace it"):

@@ -114,8 +114,9 @@ def report(rows: dict[str, Path], reference: str, fmt: str = "markdown", paper: 
     if paper:
         published = paper_rows(paper, rows)
         if published:
-            out.append(f"\nThe paper's {paper} (published means):\n")
-            out.append(comparison_table({reference: methods[reference]} | published, reference, fmt=fmt,
+            ours = f"{reference} (ours)"  # the reference row again, named apart from the paper's rows
+            out.append(f"\nThe paper's {paper} (published means) beside our {reference}:\n")
+            out.append(comparison_table({ours: methods[reference]} | published, ours, fmt=fmt,
                                         seed_counts=False).split("\n(mean")[0])
     if compute:
         from sda.eval.compute import compute_table  # loads agents and times them: only when asked
