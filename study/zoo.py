@@ -110,12 +110,14 @@ def policies() -> dict[str, Policy]:
                                    {
                                     0: "e70dfa2deceb0191ab5059486d00a27218042f27f6eafbfc483688352131f083",
                                     1: "3a07ea3532ec010c11bf12b00840d1ef00f26b44e1224208dc2747e98ee9e75d",
+                                    2: "3ace8d3731421b40d238924feeb7d1e413218edb9f42ebbebf74ffc751deb11e",
                                    }, runs="results/habitat_main", protocol="habitat"),
         "habitat_sda_stage1": Policy("SDA S1 (GT traj) on Habitat's task (+recipe=habitat_task, 10.24M frames)",
                                      "stage1", "traj20_robot", "results/habitat_main/eval_sda_stage1", "habitat_main",
                                      "+exp=traj20_robot",
                                      {
                                       0: "a9d3ec9b4898777f994a534dadad4597e581f861bc13f8053a2e2bcc3258edf9",
+                                      1: "24d83f1664ca024bfb78bdfbac20035f12038821ddcab111f8777cf1ff0c0db0",
                                      }, runs="results/habitat_main", protocol="habitat"),
         "habitat_proximity": Policy("Baseline+Proximity on Habitat's task (+recipe=habitat_task, 10.24M frames)",
                                     "stage1", "proximity", "results/habitat_main/eval_proximity", "habitat_main",
