@@ -108,7 +108,7 @@ def test_the_readme_summary_names_the_study_policies_and_counts_the_rest():
     summary = committed.summary()
     assert "| `sda_stage1` | stage1 | 3 | SDA S1 (GT traj) |" in summary
     assert "| `traj1_robot` |" not in summary  # a paper-table policy: counted, not listed
-    assert "| `habitat_baseline` | stage1 | 2 |" in summary  # the main comparison on Habitat's task
+    assert "| `habitat_baseline` | stage1 | 3 |" in summary  # the main comparison on Habitat's task
     tables = sum(not item.sweep.startswith(committed.MAIN_SWEEPS) for item in committed.policies().values())
     assert tables > 0 and f"and {tables} policies of the paper's other tables" in summary
 
