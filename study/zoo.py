@@ -130,6 +130,7 @@ def policies() -> dict[str, Policy]:
                                      "habitat_main_stage2", "+exp=traj20_robot stage=2",
                                      {
                                       0: "ebb79834a7cf44557640eb7a1cc6b7fe6a9ed11deb468a734f82e3fbc266c56b",
+                                      1: "054b0f7f7c523c18989fb458c1136a7ffa9ee150d36d67a619d967e855396b4a",
                                      }, runs="results/habitat_main", protocol="habitat"),
         "habitat_sda_stage2_boxes": Policy("SDA S2 on Habitat's task (DAgger mix + relative + boxes, 1.024M frames "
                                            "on SDA S1)", "stage2", "traj20_robot_stage2_boxes",
@@ -137,6 +138,7 @@ def policies() -> dict[str, Policy]:
                                            "+exp=traj20_robot stage=2",
                                            {
                                             0: "c375a032a51981a75419780564c5855e57365abd215dbcab5bc0f9cd8ab34ba3",
+                                            1: "7101542534da22f235bce1549b8f99e6e5a283ae9a7667c65f5d39ba1efd8fbf",
                                            }, runs="results/habitat_main", protocol="habitat"),
         "proximity": Policy("Baseline+Proximity", "stage1", "proximity", "results/study/eval_proximity",
                           "study", "+exp=proximity",
