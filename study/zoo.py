@@ -124,6 +124,7 @@ def policies() -> dict[str, Policy]:
                                     "+exp=proximity",
                                     {
                                      0: "d54e5c2be01df31241328e0ab7cb21b567682e8852bba6d16526d841737776bf",
+                                     1: "5d148c9c2c15bcb6ae4e5fd34dba842d744869ece73f2b6a8643f373e2cd7121",
                                     }, runs="results/habitat_main", protocol="habitat"),
         "habitat_sda_stage2": Policy("SDA S2 on Habitat's task (the paper's recipe, 1.024M frames on SDA S1)",
                                      "stage2", "traj20_robot_stage2", "results/habitat_main/eval_sda_stage2",
