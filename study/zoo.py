@@ -78,6 +78,14 @@ def table_run(row: str, table: str, label: str, sha256: str, frames: int = 0) ->
                            settings=found.overrides, evaluated=found.checkpoint if found.snapshot else "")
 
 
+def habitat_run(row: str, agent: str, prefix: str, evaluation: str, sweep: str, overrides: str,
+                sha256: dict) -> Policy:
+    """A row of the main comparison on Habitat's task: its runs and its evaluation
+    (``eval_EVALUATION``) under ``results/habitat_main``, evaluated with ``+protocol=habitat``."""
+    return Policy(row, agent, prefix, f"results/habitat_main/eval_{evaluation}", sweep, overrides, sha256,
+                  runs="results/habitat_main", protocol="habitat")
+
+
 NOISE_WORDS = {"depth": "depth noise", "bbox": "box noise", "actuators": "actuator noise",
                "all": "all three noises"}
 # the noise table's policies -> what was fine-tuned, and the frames of training before it
@@ -104,43 +112,43 @@ def policies() -> dict[str, Policy]:
                            1: "cd59de91801bdbf33ed52d2baae44024b748d4992fca1250f352c9c01aae2d30",
                            2: "06b5ddbb9772ed1cdf1f4277033f97ce1d5eee20f7d40ce1944e0d5a4b483692",
                           }),
-        "habitat_baseline": Policy("Baseline on Habitat's task (+recipe=habitat_task, 10.24M frames)", "stage1",
-                                   "baseline", "results/habitat_main/eval_baseline", "habitat_main",
+        "habitat_baseline": habitat_run("Baseline on Habitat's task (+recipe=habitat_task, 10.24M frames)", "stage1",
+                                   "baseline", "baseline", "habitat_main",
                                    "+exp=baseline",
                                    {
                                     0: "e70dfa2deceb0191ab5059486d00a27218042f27f6eafbfc483688352131f083",
                                     1: "3a07ea3532ec010c11bf12b00840d1ef00f26b44e1224208dc2747e98ee9e75d",
                                     2: "3ace8d3731421b40d238924feeb7d1e413218edb9f42ebbebf74ffc751deb11e",
-                                   }, runs="results/habitat_main", protocol="habitat"),
-        "habitat_sda_stage1": Policy("SDA S1 (GT traj) on Habitat's task (+recipe=habitat_task, 10.24M frames)",
-                                     "stage1", "traj20_robot", "results/habitat_main/eval_sda_stage1", "habitat_main",
+                                   }),
+        "habitat_sda_stage1": habitat_run("SDA S1 (GT traj) on Habitat's task (+recipe=habitat_task, 10.24M frames)",
+                                     "stage1", "traj20_robot", "sda_stage1", "habitat_main",
                                      "+exp=traj20_robot",
                                      {
                                       0: "a9d3ec9b4898777f994a534dadad4597e581f861bc13f8053a2e2bcc3258edf9",
                                       1: "24d83f1664ca024bfb78bdfbac20035f12038821ddcab111f8777cf1ff0c0db0",
-                                     }, runs="results/habitat_main", protocol="habitat"),
-        "habitat_proximity": Policy("Baseline+Proximity on Habitat's task (+recipe=habitat_task, 10.24M frames)",
-                                    "stage1", "proximity", "results/habitat_main/eval_proximity", "habitat_main",
+                                     }),
+        "habitat_proximity": habitat_run("Baseline+Proximity on Habitat's task (+recipe=habitat_task, 10.24M frames)",
+                                    "stage1", "proximity", "proximity", "habitat_main",
                                     "+exp=proximity",
                                     {
                                      0: "d54e5c2be01df31241328e0ab7cb21b567682e8852bba6d16526d841737776bf",
                                      1: "5d148c9c2c15bcb6ae4e5fd34dba842d744869ece73f2b6a8643f373e2cd7121",
-                                    }, runs="results/habitat_main", protocol="habitat"),
-        "habitat_sda_stage2": Policy("SDA S2 on Habitat's task (the paper's recipe, 1.024M frames on SDA S1)",
-                                     "stage2", "traj20_robot_stage2", "results/habitat_main/eval_sda_stage2",
+                                    }),
+        "habitat_sda_stage2": habitat_run("SDA S2 on Habitat's task (the paper's recipe, 1.024M frames on SDA S1)",
+                                     "stage2", "traj20_robot_stage2", "sda_stage2",
                                      "habitat_main_stage2", "+exp=traj20_robot stage=2",
                                      {
                                       0: "ebb79834a7cf44557640eb7a1cc6b7fe6a9ed11deb468a734f82e3fbc266c56b",
                                       1: "054b0f7f7c523c18989fb458c1136a7ffa9ee150d36d67a619d967e855396b4a",
-                                     }, runs="results/habitat_main", protocol="habitat"),
-        "habitat_sda_stage2_boxes": Policy("SDA S2 on Habitat's task (DAgger mix + relative + boxes, 1.024M frames "
-                                           "on SDA S1)", "stage2", "traj20_robot_stage2_boxes",
-                                           "results/habitat_main/eval_sda_stage2_boxes", "habitat_main_stage2_boxes",
+                                     }),
+        "habitat_sda_stage2_boxes": habitat_run("SDA S2 on Habitat's task (DAgger mix + relative + boxes, "
+                                           "1.024M frames on SDA S1)", "stage2", "traj20_robot_stage2_boxes",
+                                           "sda_stage2_boxes", "habitat_main_stage2_boxes",
                                            "+exp=traj20_robot stage=2",
                                            {
                                             0: "c375a032a51981a75419780564c5855e57365abd215dbcab5bc0f9cd8ab34ba3",
                                             1: "7101542534da22f235bce1549b8f99e6e5a283ae9a7667c65f5d39ba1efd8fbf",
-                                           }, runs="results/habitat_main", protocol="habitat"),
+                                           }),
         "proximity": Policy("Baseline+Proximity", "stage1", "proximity", "results/study/eval_proximity",
                           "study", "+exp=proximity",
                           {
