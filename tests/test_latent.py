@@ -10,9 +10,11 @@ from sda.eval.latent import (
     collect,
     embed,
     fidelity_by_behaviour,
+    main,
     offsets_from_hgps,
     position_by_behaviour,
     position_probe,
+    probe_table,
     separation,
 )
 from tests.stage_runs import stage2
@@ -49,6 +51,37 @@ def test_a_tiny_run_end_to_end(tmp_path, stage1_run):
     assert data["perception"].shape == (60, 16) and data["bbox"].shape == (60, 5)  # tiny model, one camera
     assert set(scores["observations"]) == {"perception", "bbox"}
     assert "Find" in scores["observations"]["bbox"]["position_by_behaviour"]
+    shares = scores["behaviour_share"]
+    assert sum(shares.values()) == pytest.approx(1.0)
+    assert shares["Follow"] == pytest.approx((data["behaviour"] == 2).mean())
+    table = probe_table({"tiny": tmp_path / "latent"})
+    assert table.splitlines()[2].startswith(f"| tiny | 60 | {shares['Follow']:.1%} | ")
+
+
+def probe(r2_xy, r2_d, steps=10):
+    return {"test_steps": steps, "test_episodes": 1, "r2_offset_xy": r2_xy, "r2_distance": r2_d}
+
+
+def test_the_probe_table_puts_each_run_s_scores_in_its_row(tmp_path, capsys):
+    behaviours = lambda follow, find: {"Find": find, "Seek": probe(0, 0, 0), "Follow": follow, "Lost": probe(0, 0, 0)}  # noqa: E731
+    scores = {"agent": "stage2", "behaviour_share": {"Find": 0.75, "Seek": 0.0, "Follow": 0.25, "Lost": 0.0},
+              "latent": {"points": 400, "position": probe(0.5, 0.25),
+                         "position_by_behaviour": behaviours(probe(0.9, 0.8), probe(-0.1, -0.2))},
+              "observations": {"perception": {"position_by_behaviour": behaviours(probe(0.45, 0.19), probe(0, 0))},
+                               "bbox": {"position_by_behaviour": behaviours(probe(0.95, 0.9), probe(0, 0))}},
+              "cosine_z_hat_z": 0.86}
+    (tmp_path / "s2").mkdir()
+    (tmp_path / "s2" / "scores.json").write_text(json.dumps(scores))
+    row = probe_table({"S2": tmp_path / "s2"}).splitlines()[2]
+    assert row == ("| S2 | 400 | 25.0% | 0.50 / 0.25 | 0.90 / 0.80 | -0.10 / -0.20 | 0.45 / 0.19 | 0.95 / 0.90 "
+                   "| 0.86 |")
+    out = tmp_path / "probes.md"
+    main(["--table", f"S2={tmp_path / 's2'}", "--out", str(out)])
+    assert out.read_text() == capsys.readouterr().out and "| S2 | 400 |" in out.read_text()
+    with pytest.raises(FileNotFoundError, match="no scores.json"):
+        probe_table({"missing": tmp_path / "nowhere"})
+    with pytest.raises(SystemExit):
+        main(["--table", "no-equals-sign"])
 
 
 def test_fidelity_by_behaviour_on_hand_made_latents():

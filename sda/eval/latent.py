@@ -3,6 +3,7 @@ simulator's behaviour label (Find, Seek, Follow, Lost), and numbers for what the
 only shows as a picture.
 
     python -m sda.eval.latent RUN --agent stage1|stage2 [--episodes 8] [--act-with z] [--threads 1] [--out DIR]
+    python -m sda.eval.latent --table NAME=DIR [NAME=DIR ...] [--out FILE]   # the probes of analysed runs, one table
 
 Episodes are the run's own task (its env config, e.g. env=search) on ``--split``.
 
@@ -23,7 +24,9 @@ Episodes are the run's own task (its env config, e.g. env=search) on ``--split``
   stage 2's psi can read of each step, the perception features of the frozen stage-1
   CNN and the raw detector boxes (is the position in psi's input at all?).
 
-Writes ``latents.npz``, ``scores.json`` and ``tsne.png`` (scikit-learn's t-SNE).
+Writes ``latents.npz``, ``scores.json`` (with each behaviour's share of the steps) and
+``tsne.png`` (scikit-learn's t-SNE). ``--table`` reads the ``scores.json`` of analysed runs
+and writes the position probes side by side as one markdown table.
 """
 
 from __future__ import annotations
@@ -202,7 +205,9 @@ def analyse(data: dict, agent: str, out_dir: Path) -> dict:
         return {"position": position_probe(latents, data["offset"], data["episode"]),
                 "position_by_behaviour": position_by_behaviour(latents, data["offset"], data["episode"], labels)}
 
-    scores = {"agent": agent, "latent": separation(data["z"], labels) | position(data["z"]),
+    shares = {name: float((labels == k).mean()) for k, name in enumerate(BEHAVIOURS)}
+    scores = {"agent": agent, "behaviour_share": shares,
+              "latent": separation(data["z"], labels) | position(data["z"]),
               "observations": {key: position(data[key]) for key in ("perception", "bbox")}}
     if agent == "stage2":
         scores["true_latent"] = separation(data["z_true"], labels) | position(data["z_true"])
@@ -214,9 +219,44 @@ def analyse(data: dict, agent: str, out_dir: Path) -> dict:
     return scores
 
 
+TABLE_HEADER = ("| analysed run | steps | Follow share | latent R² offset / distance: all steps | Follow steps "
+                "| Find steps | perception features, Follow steps | detector boxes, Follow steps | cosine z_hat, z |\n"
+                "|---|---|---|---|---|---|---|---|---|\n")
+
+
+def probe_table(folders: dict[str, Path]) -> str:
+    """One row per analysed run (name -> its folder with ``scores.json``): its steps, the
+    Follow share, the held-out R² of the position probe on the latent it acted with (all,
+    Follow and Find steps), on the perception features and on the detector boxes of its
+    Follow steps, and for stage 2 the mean cosine between z_hat and the true z."""
+    def r2(probe: dict | None) -> str:  # None: no step of that behaviour
+        if not probe or not probe["test_steps"]:
+            return "-"
+        return f"{probe['r2_offset_xy']:.2f} / {probe['r2_distance']:.2f}"
+
+    rows = []
+    for name, folder in folders.items():
+        path = Path(folder) / "scores.json"
+        if not path.is_file():
+            raise FileNotFoundError(f"{path}: no scores.json (run python -m sda.eval.latent RUN --out {folder} first)")
+        scores = json.loads(path.read_text())
+        latent, obs = scores["latent"], scores["observations"]
+        by = latent["position_by_behaviour"]
+        share = scores.get("behaviour_share", {}).get("Follow")
+        cosine = scores.get("cosine_z_hat_z")
+        rows.append(f"| {name} | {latent['points']} | {'-' if share is None else f'{share:.1%}'} "
+                    f"| {r2(latent['position'])} | {r2(by.get('Follow'))} | {r2(by.get('Find'))} "
+                    f"| {r2(obs['perception']['position_by_behaviour'].get('Follow'))} "
+                    f"| {r2(obs['bbox']['position_by_behaviour'].get('Follow'))} "
+                    f"| {'-' if cosine is None else f'{cosine:.2f}'} |\n")
+    return TABLE_HEADER + "".join(rows)
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("run", help="a checkpoint file or run directory")
+    parser.add_argument("run", nargs="?", help="a checkpoint file or run directory")
+    parser.add_argument("--table", nargs="+", metavar="NAME=DIR",
+                        help="write the probes of these analysed runs (folders with scores.json) as one table")
     parser.add_argument("--agent", default="stage1", choices=("stage1", "stage2"))
     parser.add_argument("--episodes", type=int, default=8)
     parser.add_argument("--split", default="test")
@@ -228,6 +268,17 @@ def main(argv=None):
                              "torch's spinning threads would fight for (measured: 322 s against 34 s per "
                              "episode on 2 cores with 3 trainings beside it)")
     args = parser.parse_args(argv)
+    if args.table:
+        pairs = [item.partition("=") for item in args.table]
+        if any(not sep or not name or not folder for name, sep, folder in pairs):
+            parser.error(f"--table takes NAME=DIR pairs, got {args.table}")
+        table = probe_table({name: Path(folder) for name, _, folder in pairs})
+        if args.out:
+            Path(args.out).write_text(table)
+        print(table, end="")
+        return
+    if args.run is None:
+        parser.error("give a RUN to analyse, or --table NAME=DIR ...")
     if args.threads:
         torch.set_num_threads(args.threads)
     suffix = "" if args.act_with == "z_hat" else f"_act_{args.act_with}"
