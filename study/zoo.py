@@ -126,6 +126,7 @@ def policies() -> dict[str, Policy]:
                                      {
                                       0: "a9d3ec9b4898777f994a534dadad4597e581f861bc13f8053a2e2bcc3258edf9",
                                       1: "24d83f1664ca024bfb78bdfbac20035f12038821ddcab111f8777cf1ff0c0db0",
+                                      2: "e89bf933dd2f819eedb03f79e42406d1254b845dba49c70f8048019dde1853ba",
                                      }),
         "habitat_proximity": habitat_run("Baseline+Proximity on Habitat's task (+recipe=habitat_task, 10.24M frames)",
                                     "stage1", "proximity", "proximity", "habitat_main",
@@ -140,6 +141,7 @@ def policies() -> dict[str, Policy]:
                                      {
                                       0: "ebb79834a7cf44557640eb7a1cc6b7fe6a9ed11deb468a734f82e3fbc266c56b",
                                       1: "054b0f7f7c523c18989fb458c1136a7ffa9ee150d36d67a619d967e855396b4a",
+                                      2: "bfc39295585eb16545b123a11b389049f6858daf2260c12bc4c97794af7f43b0",
                                      }),
         "habitat_sda_stage2_boxes": habitat_run("SDA S2 on Habitat's task (DAgger mix + relative + boxes, "
                                            "1.024M frames on SDA S1)", "stage2", "traj20_robot_stage2_boxes",
