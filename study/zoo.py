@@ -150,6 +150,7 @@ def policies() -> dict[str, Policy]:
                                            {
                                             0: "c375a032a51981a75419780564c5855e57365abd215dbcab5bc0f9cd8ab34ba3",
                                             1: "7101542534da22f235bce1549b8f99e6e5a283ae9a7667c65f5d39ba1efd8fbf",
+                                            2: "3103833934599adf8b4603e1103c6f33157665bd28ebb94577d66ea4ae5e8915",
                                            }),
         "proximity": Policy("Baseline+Proximity", "stage1", "proximity", "results/study/eval_proximity",
                           "study", "+exp=proximity",
