@@ -134,6 +134,7 @@ def policies() -> dict[str, Policy]:
                                     {
                                      0: "d54e5c2be01df31241328e0ab7cb21b567682e8852bba6d16526d841737776bf",
                                      1: "5d148c9c2c15bcb6ae4e5fd34dba842d744869ece73f2b6a8643f373e2cd7121",
+                                     2: "58fcadc05d6152cf7b9a4f5f0b66392d1d52395ccb208ec6bbf5dfce737ee9df",
                                     }),
         "habitat_sda_stage2": habitat_run("SDA S2 on Habitat's task (the paper's recipe, 1.024M frames on SDA S1)",
                                      "stage2", "traj20_robot_stage2", "sda_stage2",

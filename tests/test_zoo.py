@@ -24,7 +24,7 @@ def test_the_committed_registry_is_generated_from_the_study_layer_and_lists_ever
     generated = committed.registry()
     on_disk = zoo.registry()
     assert on_disk.entries == generated.entries  # zoo.json is up to date: `python -m study.zoo` wrote it
-    assert sum(len(item.seeds) for item in on_disk.entries.values()) == 65  # every finished run of the study, tables
+    assert sum(len(item.seeds) for item in on_disk.entries.values()) == 66  # every finished run of the study, tables
     zoo.main(["list"])
     out = capsys.readouterr().out
     for name, item in on_disk.entries.items():
