@@ -104,7 +104,9 @@ def test_a_tiny_stage2_run_acting_with_z_hat_or_with_the_true_z(tmp_path, stage1
     with pytest.raises(ValueError, match="--act-with z needs --agent stage2"):
         collect(stage1_run, "stage1", episodes=1, max_steps=30, act_with="z")
     scores = analyse(expert, "stage2", tmp_path / "latent")
-    assert np.isclose(sum(b["share"] for b in scores["by_behaviour"].values()), 1.0)
+    assert np.isclose(sum(scores["behaviour_share"].values()), 1.0)
+    present = {name for name, share in scores["behaviour_share"].items() if share > 0}
+    assert set(scores["by_behaviour"]) == present
 
 
 def test_the_position_probe_reads_a_linear_code_of_the_offset_and_not_noise():

@@ -186,12 +186,12 @@ def cosines(z_hat: np.ndarray, z: np.ndarray) -> np.ndarray:
 
 
 def fidelity_by_behaviour(z_hat: np.ndarray, z: np.ndarray, labels: np.ndarray) -> dict:
-    """Per behaviour label present: its share of the steps, and the mean cosine, MSE and
-    |z| of those steps."""
+    """Per behaviour label present: the mean cosine, MSE and |z| of its steps (its share of
+    the steps is the scores' ``behaviour_share``)."""
     cos = cosines(z_hat, z)
     mse = ((z_hat - z) ** 2).mean(1)
     norm = np.linalg.norm(z, axis=1)
-    return {name: {"share": float((labels == k).mean()), "cosine": float(cos[labels == k].mean()),
+    return {name: {"cosine": float(cos[labels == k].mean()),
                    "mse": float(mse[labels == k].mean()), "z_norm": float(norm[labels == k].mean())}
             for k, name in enumerate(BEHAVIOURS) if (labels == k).any()}
 
