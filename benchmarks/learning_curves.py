@@ -50,6 +50,7 @@ QUARTERS = 4
 VARIANTS = {
     "sync": ["algo.collector=sync"],
     "overlapped": ["algo.collector=overlapped"],
+    "pipelined": ["algo.collector=pipelined"],
     "bf16": ["algo.collector=sync", "model.cnn_precision=bfloat16"],
     "overlapped_bf16": ["algo.collector=overlapped", "model.cnn_precision=bfloat16"],
     # the batch shape and CNN width: before (32 sub-envs x 64 steps, 8/16 channels, what the

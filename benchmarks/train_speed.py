@@ -11,6 +11,8 @@ Rows (``+exp=traj20`` unless ``--exp`` names another row of conf/exp, 64 sub-env
 steps per batch, a checkpoint every quarter):
   one          one process, every core (the default collector)
   multi_sync   algo.collector=multi_sync algo.workers=2: TorchRL's MultiSyncCollector
+  pipelined    algo.collector=pipelined: a thread of this process collects the next batch
+               while the learner trains (the policy lags by exactly one update)
   overlapped   algo.collector=overlapped: one worker collects while the learner trains
                (TorchRL's MultiAsyncCollector; the policy lags by one or two updates)
   overlapped2  the same with algo.workers=2
@@ -65,6 +67,7 @@ ROWS = {
     "one": (TRAIN, [f"threads={CORES}"]),
     "multi_sync": (TRAIN, [f"threads={CORES}", "algo.collector=multi_sync", "algo.workers=2", "algo.num_envs=32"]),
     "overlapped": (TRAIN, [f"threads={CORES}", "algo.collector=overlapped"]),
+    "pipelined": (TRAIN, [f"threads={CORES}", "algo.collector=pipelined"]),
     "overlapped2": (TRAIN, [f"threads={CORES}", "algo.collector=overlapped", "algo.workers=2", "algo.num_envs=32"]),
     "distributed": (TRAIN, [f"threads={CORES}", "algo.collector=distributed", "algo.workers=2", "algo.num_envs=32"]),
     "ddp": (TORCHRUN, [f"threads={HALF}", "algo.num_envs=32"]),

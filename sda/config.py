@@ -32,7 +32,7 @@ from sda.transforms.stack import TransformsConfig
 log = logging.getLogger(__name__)
 
 # algo.collector; the classes: sda.train.collectors.COLLECTORS
-COLLECTOR_NAMES = ("sync", "multi_sync", "overlapped", "distributed")
+COLLECTOR_NAMES = ("sync", "pipelined", "multi_sync", "overlapped", "distributed")
 LAUNCHERS = ("mp", "submitit", "submitit_delayed")  # algo.launcher: how collector=distributed starts its workers
 LOGGER_BACKENDS = ("csv", "wandb", "tensorboard")
 WANDB_MODES = ("offline", "online", "disabled", "")  # "": WANDB_MODE from the environment, else offline
@@ -49,7 +49,9 @@ class PPOConfig(CheckedConfig):
     # frame (docs/benchmarks.md)
     num_envs: int = 64  # sub-envs per collector worker, stepped as one batch
     workers: int = 1  # collector processes (collector=multi_sync, overlapped or distributed)
-    collector: str = "sync"  # "sync": one TorchRL Collector in this process; "multi_sync": MultiSyncCollector;
+    collector: str = "sync"  # "sync": one TorchRL Collector in this process; "pipelined": the same, collecting
+    # the next batch in a thread while the learner trains (one update of policy lag, deterministic);
+    # "multi_sync": MultiSyncCollector;
     # "overlapped": MultiAsyncCollector, workers collect while the learner trains (policy lag, inexact resume);
     # "distributed": TorchRL's DistributedCollector, workers joined to this learner by torch.distributed
     launcher: str = "mp"  # collector=distributed: "mp" (this machine) or "submitit" (SLURM jobs)
@@ -83,6 +85,8 @@ class PPOConfig(CheckedConfig):
         self.require(self.collector in COLLECTOR_NAMES, "collector", f"one of {COLLECTOR_NAMES}")
         self.require(self.workers == 1 or self.collector != "sync", "workers",
                      "more than one worker needs algo.collector=multi_sync, overlapped or distributed")
+        self.require(self.workers == 1 or self.collector != "pipelined", "workers",
+                     "algo.collector=pipelined collects in one thread: leave algo.workers at 1")
         self.require(self.launcher in LAUNCHERS, "launcher", f"one of {LAUNCHERS}")
         self.require((self.num_envs * self.workers) % self.minibatches == 0, "minibatches",
                      f"must divide the {self.num_envs * self.workers} sub-env sequences of a batch")

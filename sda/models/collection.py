@@ -17,7 +17,8 @@ still runs the chain in TorchRL's recurrent mode over whole sequences.
 from __future__ import annotations
 
 import torch
-from tensordict.nn import TensorDictModule
+from tensordict.nn import TensorDictModule, TensorDictModuleBase, TensorDictSequential
+from torch import distributions as D
 from torch import nn
 from torchrl.modules import ProbabilisticActor
 
@@ -99,3 +100,43 @@ def collection_policy(agent: Agent) -> ProbabilisticActor:
                               out_keys=["loc", "scale", "state_value", *step.next_state_keys])
     return ProbabilisticActor(module, in_keys=list(sampler.in_keys), distribution_class=sampler.distribution_class,
                               distribution_kwargs=sampler.distribution_kwargs, return_log_prob=True)
+
+
+class GeneratorSampler(TensorDictModuleBase):
+    """Draws the action from the agent's distribution at ("loc", "scale") with noise from
+    its own ``torch.Generator``, and scores it as ``ProbabilisticActor`` does
+    (``dist.log_prob(action)``): x = mean + stddev * N(0, 1) of the base distribution, then
+    the distribution's transforms (the TanhNormal's tanh). Always a random draw: it is for
+    collection only.
+
+    Why its own generator: a collector running in a thread beside the learner
+    (``algo.collector=pipelined``) would otherwise share torch's global generator with the
+    learner's minibatch order and entropy estimate, and which numbers each side got would
+    depend on timing; with its own, a run is the same whatever the timing."""
+
+    def __init__(self, actor: ProbabilisticActor, generator: torch.Generator):
+        super().__init__()
+        sampler = actor.module[-1]
+        self.distribution_class, self.distribution_kwargs = sampler.distribution_class, sampler.distribution_kwargs
+        self.generator = generator
+        self.in_keys = list(sampler.in_keys)
+        self.out_keys = [*actor.out_keys[-2:]]  # the action and its log-probability
+
+    def forward(self, tensordict):
+        dist = self.distribution_class(*(tensordict.get(k) for k in self.in_keys), **self.distribution_kwargs)
+        transformed = isinstance(dist, D.TransformedDistribution)
+        base = dist.base_dist if transformed else dist
+        mean = base.mean
+        noise = torch.randn(mean.shape, generator=self.generator, dtype=mean.dtype, device=mean.device)
+        action = mean + base.stddev * noise
+        for transform in dist.transforms if transformed else ():
+            action = transform(action)
+        tensordict.set(self.out_keys[0], action)
+        tensordict.set(self.out_keys[1], dist.log_prob(action))
+        return tensordict
+
+
+def drawing_from(policy: ProbabilisticActor, generator: torch.Generator) -> TensorDictSequential:
+    """``collection_policy``'s step (the same module, the same weights) with its action
+    drawn by a ``GeneratorSampler`` from ``generator``: the same keys out."""
+    return TensorDictSequential(policy.module[0], GeneratorSampler(policy, generator))

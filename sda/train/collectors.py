@@ -11,8 +11,11 @@ check the attribute is there and name the TorchRL version they were written for.
 
 from __future__ import annotations
 
+import copy
 import functools
 import socket
+import time
+from concurrent.futures import Future, ThreadPoolExecutor
 
 import torch
 import torchrl
@@ -22,6 +25,7 @@ from torchrl.collectors.distributed import DistributedCollector
 from torchrl.weight_update import SharedMemWeightSyncScheme
 
 from sda.config import COLLECTOR_NAMES, PPOConfig
+from sda.models.collection import drawing_from
 
 CARRIER_TORCHRL = "0.15"  # the TorchRL release whose Collector keeps its carried tensordict in ``_carrier``
 
@@ -29,6 +33,107 @@ CARRIER_TORCHRL = "0.15"  # the TorchRL release whose Collector keeps its carrie
 def sync_collector(make_env, seeds: list[int], policy, frames_per_batch: int, device, collection: PPOConfig):
     return Collector(make_env(seed=seeds[0]), policy, frames_per_batch=frames_per_batch, total_frames=-1,
                      device=device)
+
+
+class PipelinedCollector(Collector):
+    """TorchRL's in-process ``Collector``, collecting the next batch in a thread while the
+    learner trains on this one (``collect_ahead``), so on 2 cores the simulator and the
+    update run side by side instead of taking turns (the GIL is released in MuJoCo and in
+    torch's kernels).
+
+    It acts with its own copy of the policy ("behaviour"), loaded with the learner's
+    weights when a batch starts: batch k+1 is collected with the weights from before the
+    update on batch k, one update old, always (PPO's ratio corrects for it, as for any
+    behaviour policy). Its actions draw from its own generator (``GeneratorSampler``), not
+    from the global one the learner draws minibatches and its entropy estimate from. So a
+    run is the same whatever the timing: the same seed gives the same run, and a run
+    resumed from a segment's checkpoint continues exactly (no batch is collected ahead
+    across a segment's end). A run stopped mid-segment continues that segment from a
+    fresh seed, as with worker processes (the batch in flight is not kept).
+
+    The learner and the collection thread share the cores: while it lives, torch gets half
+    of them on each side (on 2 cores one thread each: docs/benchmarks.md)."""
+
+    def __init__(self, env, policy, **kwargs):
+        self._threads = torch.get_num_threads()
+        torch.set_num_threads(max(self._threads // 2, 1))
+        self.generator = torch.Generator(device=kwargs.get("device") or "cpu")
+        super().__init__(env, drawing_from(copy.deepcopy(policy), self.generator), **kwargs)
+        behaviour = [*self.policy.parameters(), *self.policy.buffers()]
+        learner = [*policy.parameters(), *policy.buffers()]
+        if [t.shape for t in behaviour] != [t.shape for t in learner]:
+            raise RuntimeError("the pipelined collector's copy of the policy does not match the learner's")
+        self._weights = list(zip(behaviour, learner, strict=True))
+        self._pool = ThreadPoolExecutor(1, thread_name_prefix="collect-ahead")
+        self._pending: Future | None = None
+        self._source = None
+        self.background_seconds = float("nan")  # the delivered batch's collection time in the thread
+
+    def _load_learner_weights(self):
+        with torch.no_grad():
+            for mine, theirs in self._weights:
+                mine.copy_(theirs)
+
+    def _collect(self) -> TensorDict:
+        started = time.perf_counter()
+        if self._source is None:
+            self._source = super().iterator()
+        batch = next(self._source)
+        self.background_seconds = time.perf_counter() - started
+        return batch
+
+    def collect_ahead(self):
+        """Start collecting the next batch now, with the learner's weights of this moment."""
+        self._require_idle("collect_ahead")
+        self._load_learner_weights()
+        self._pending = self._pool.submit(self._collect)
+
+    def iterator(self):
+        while True:
+            if self._pending is None:
+                self._load_learner_weights()
+                yield self._collect()
+            else:
+                pending, self._pending = self._pending, None
+                yield pending.result()
+
+    def update_policy_weights_(self, *args, **kwargs):
+        """Nothing to do: the behaviour copy takes the learner's weights when a batch starts."""
+
+    def _require_idle(self, action: str):
+        if self._pending is not None:
+            raise RuntimeError(f"pipelined collector: {action} while a batch is being collected ahead "
+                               "(collect_ahead is for a batch whose successor is in the same segment)")
+
+    def set_seed(self, seed: int, static_seed: bool = False) -> int:
+        self._require_idle("set_seed")
+        self.generator.manual_seed(seed)
+        return super().set_seed(seed, static_seed)
+
+    def reset(self, index=None, **kwargs):
+        self._require_idle("reset")
+        super().reset(index, **kwargs)
+
+    def shutdown(self, *args, **kwargs):
+        if self._pending is not None:  # a stop mid-segment: let the batch in flight finish, then drop it
+            self._pending.exception()
+            self._pending = None
+        self._pool.shutdown(wait=True)
+        torch.set_num_threads(self._threads)
+        return super().shutdown(*args, **kwargs)
+
+
+def collect_ahead(collector):
+    """After the trainer got a batch whose successor is in the same segment: let a
+    pipelined collector start on that successor while the batch trains (others: nothing)."""
+    if isinstance(collector, PipelinedCollector):
+        collector.collect_ahead()
+
+
+def pipelined_collector(make_env, seeds: list[int], policy, frames_per_batch: int, device,
+                        collection: PPOConfig):
+    return PipelinedCollector(make_env(seed=seeds[0]), policy, frames_per_batch=frames_per_batch, total_frames=-1,
+                              device=device)
 
 
 def multi_sync_collector(make_env, seeds: list[int], policy, frames_per_batch: int, device, collection: PPOConfig):
@@ -130,8 +235,8 @@ def free_port() -> int:
 
 
 # algo.collector -> how to build it from an env factory, one env seed per worker.
-COLLECTORS = {"sync": sync_collector, "multi_sync": multi_sync_collector, "overlapped": overlapped_collector,
-              "distributed": distributed_collector}
+COLLECTORS = {"sync": sync_collector, "pipelined": pipelined_collector, "multi_sync": multi_sync_collector,
+              "overlapped": overlapped_collector, "distributed": distributed_collector}
 assert set(COLLECTORS) == set(COLLECTOR_NAMES)
 
 

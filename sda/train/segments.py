@@ -6,7 +6,8 @@ run draws from (envs, noise, torch) from (seed, segment) and resets all sub-envs
 ends with an atomic checkpoint. So a killed run resumed with ``resume=true`` replays
 exactly the curve of an uninterrupted one (the price: episodes are truncated at segment
 ends, which GAE treats as truncation, not termination); the ``overlapped`` and
-``distributed`` collectors cannot be reseeded mid-run and give that exactness up.
+``distributed`` collectors cannot be reseeded mid-run and give that exactness up. The
+``pipelined`` collector keeps it: it collects the next batch ahead only within a segment.
 
 A stop signal ends a run at a batch boundary with a checkpoint (``interruption``); with
 the sync collector in one process it keeps the env state, so a resumed run goes on
@@ -33,7 +34,7 @@ from tqdm import tqdm
 
 from sda.checkpoint import STRUCTURAL, read_sidecar
 from sda.config import TrainConfig
-from sda.train.collectors import build_collector
+from sda.train.collectors import build_collector, collect_ahead
 from sda.train.distributed import Ranks, any_rank, check_in_sync
 from sda.train.heldout import HeldoutEvaluation
 from sda.train.interruption import (
@@ -212,6 +213,8 @@ class SegmentedTrainer:
                     self.phases.start()
                     started = time.perf_counter()
                     data = next(batches)
+                    if i < todo - 1:
+                        collect_ahead(collector)
                     self.train_batch(data.to(self.device), bar, time.perf_counter() - started)
                     collector.update_policy_weights_()
                     self.batch_in_segment += 1
