@@ -64,7 +64,8 @@ def test_collection_leaves_the_learners_random_numbers_alone(tmp_path):
 
 
 def test_the_same_seed_gives_the_same_run_and_a_resumed_run_continues_it_exactly(tmp_path):
-    """3 batches per segment (2 of them collected ahead), 2 segments."""
+    """3 batches per segment (2 of them collected ahead), 2 segments; at one thread too."""
+    threads = torch.get_num_threads()
     whole = trainer(tmp_path / "whole", frames=192, checkpoint_every=96, algo=pipelined())
     whole.train()
     again = trainer(tmp_path / "again", frames=192, checkpoint_every=96, algo=pipelined())
@@ -80,6 +81,13 @@ def test_the_same_seed_gives_the_same_run_and_a_resumed_run_continues_it_exactly
     assert read_curve(tmp_path / "cut", "train/loss_objective") == curve
     background = read_curve(tmp_path / "whole", "time/collect_background_ms")
     assert len(background) == 6 and all(ms > 0 for _, ms in background)
+    torch.set_num_threads(1)  # no second core: collected ahead in place, the same run
+    try:
+        alone = trainer(tmp_path / "alone", frames=192, checkpoint_every=96, algo=pipelined())
+        alone.train()
+    finally:
+        torch.set_num_threads(threads)
+    assert read_curve(tmp_path / "alone", "train/loss_objective") == curve
     sync = trainer(tmp_path / "sync", frames=192, checkpoint_every=96,
                    algo=PPOConfig(num_envs=2, rollout_steps=16))
     sync.train()

@@ -52,11 +52,15 @@ class PipelinedCollector(Collector):
     fresh seed, as with worker processes (the batch in flight is not kept).
 
     The learner and the collection thread share the cores: while it lives, torch gets half
-    of them on each side (on 2 cores one thread each: docs/benchmarks.md)."""
+    of them on each side (on 2 cores one thread each: docs/benchmarks.md). With one thread
+    (``threads=1``, a one-core lane) there is no core to overlap on: the next batch is then
+    collected in place, before the update, which gives the same run without a second busy
+    thread."""
 
     def __init__(self, env, policy, **kwargs):
         self._threads = torch.get_num_threads()
         torch.set_num_threads(max(self._threads // 2, 1))
+        self._in_thread = self._threads >= 2
         self.generator = torch.Generator(device=kwargs.get("device") or "cpu")
         super().__init__(env, drawing_from(copy.deepcopy(policy), self.generator), **kwargs)
         behaviour = [*self.policy.parameters(), *self.policy.buffers()]
@@ -86,7 +90,11 @@ class PipelinedCollector(Collector):
         """Start collecting the next batch now, with the learner's weights of this moment."""
         self._require_idle("collect_ahead")
         self._load_learner_weights()
-        self._pending = self._pool.submit(self._collect)
+        if self._in_thread:
+            self._pending = self._pool.submit(self._collect)
+        else:
+            self._pending = Future()
+            self._pending.set_result(self._collect())
 
     def iterator(self):
         while True:
