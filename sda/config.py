@@ -33,6 +33,7 @@ log = logging.getLogger(__name__)
 
 # algo.collector; the classes: sda.train.collectors.COLLECTORS
 COLLECTOR_NAMES = ("sync", "pipelined", "multi_sync", "overlapped", "distributed")
+STAGE2_COLLECTORS = ("sync", "pipelined")  # the in-process ones: stage 2 has no worker processes
 LAUNCHERS = ("mp", "submitit", "submitit_delayed")  # algo.launcher: how collector=distributed starts its workers
 LOGGER_BACKENDS = ("csv", "wandb", "tensorboard")
 WANDB_MODES = ("offline", "online", "disabled", "")  # "": WANDB_MODE from the environment, else offline
@@ -206,14 +207,15 @@ class TrainConfig(CheckedConfig):
         self.require(self.eval_every >= 0, "eval_every", "0 (none) or env steps between held-out evaluations")
         self.require(self.eval_episodes >= 1, "eval_episodes", "at least 1 val-split episode")
         self.require(self.eval_video_steps >= 0, "eval_video_steps", "0 (no video) or the steps to record")
-        # stage 2 collects with one in-process collector (stage2.num_envs x stage2.rollout_steps):
-        # PPO's collection settings would be ignored there, so they are refused by name
-        for key, default in (("collector", "sync"), ("workers", 1)):
+        # stage 2 collects in this process (stage2.num_envs x stage2.rollout_steps), in turn
+        # with its updates or one batch ahead: other collection settings would be ignored
+        # there, so they are refused by name
+        for key, allowed in (("collector", STAGE2_COLLECTORS), ("workers", (1,))):
             value = getattr(self.algo, key)
-            if self.stage == 2 and value != default:
+            if self.stage == 2 and value not in allowed:
                 raise ValueError(f"algo.{key}={value!r} does not apply to stage=2: stage 2 collects in this "
-                                 f"process (algo.{key}={default!r}) with its own stage2.num_envs and "
-                                 "stage2.rollout_steps; leave algo.collector and algo.workers out")
+                                 f"process (algo.{key} one of {allowed}) with its own stage2.num_envs and "
+                                 "stage2.rollout_steps; leave algo.workers out")
         self.require(self.stage == 1 or bool(self.stage1_checkpoint or self.init_from), "stage1_checkpoint",
                      "stage=2 needs stage1_checkpoint=PATH (a checkpoint file or a stage-1 run directory), "
                      "or init_from=a stage-2 run to fine-tune")

@@ -6,6 +6,7 @@ import torch
 
 from sda.config import PPOConfig
 from sda.train.collectors import collect_ahead
+from tests.stage_runs import stage2
 from tests.test_collectors import largest_log_ratio
 from tests.test_train import read_curve, trainer
 
@@ -97,3 +98,15 @@ def test_the_same_seed_gives_the_same_run_and_a_resumed_run_continues_it_exactly
 def test_pipelined_collection_takes_one_worker():
     with pytest.raises(ValueError, match="algo.collector=pipelined collects in one thread"):
         PPOConfig(collector="pipelined", workers=2)
+
+
+def test_stage2_collects_ahead_too_and_its_runs_repeat(tmp_path, stage1_run):
+    """The adapter's run, 8 batches per segment, 7 of them collected ahead: the same seed
+    gives the same adapter curve."""
+    runs = [stage2(tmp_path / name, stage1_run, frames=512, algo=PPOConfig(collector="pipelined"))
+            for name in ("a", "b")]
+    for run in runs:
+        run.train()
+    curve = read_curve(tmp_path / "a" / "stage2", "train/mse")
+    assert len(curve) == 8 and read_curve(tmp_path / "b" / "stage2", "train/mse") == curve
+    assert len(read_curve(tmp_path / "a" / "stage2", "time/collect_background_ms")) == 8

@@ -17,7 +17,12 @@ still runs the chain in TorchRL's recurrent mode over whole sequences.
 from __future__ import annotations
 
 import torch
-from tensordict.nn import TensorDictModule, TensorDictModuleBase, TensorDictSequential
+from tensordict.nn import (
+    ProbabilisticTensorDictSequential,
+    TensorDictModule,
+    TensorDictModuleBase,
+    TensorDictSequential,
+)
 from torch import distributions as D
 from torch import nn
 from torchrl.modules import ProbabilisticActor
@@ -114,13 +119,14 @@ class GeneratorSampler(TensorDictModuleBase):
     learner's minibatch order and entropy estimate, and which numbers each side got would
     depend on timing; with its own, a run is the same whatever the timing."""
 
-    def __init__(self, actor: ProbabilisticActor, generator: torch.Generator):
+    def __init__(self, sampler, generator: torch.Generator):
         super().__init__()
-        sampler = actor.module[-1]
         self.distribution_class, self.distribution_kwargs = sampler.distribution_class, sampler.distribution_kwargs
         self.generator = generator
         self.in_keys = list(sampler.in_keys)
-        self.out_keys = [*actor.out_keys[-2:]]  # the action and its log-probability
+        self.out_keys = list(sampler.out_keys)  # the action and its log-probability
+        if len(self.out_keys) != 2:
+            raise ValueError(f"expected a sampler writing an action and its log-probability, not {self.out_keys}")
 
     def forward(self, tensordict):
         dist = self.distribution_class(*(tensordict.get(k) for k in self.in_keys), **self.distribution_kwargs)
@@ -136,7 +142,13 @@ class GeneratorSampler(TensorDictModuleBase):
         return tensordict
 
 
-def drawing_from(policy: ProbabilisticActor, generator: torch.Generator) -> TensorDictSequential:
-    """``collection_policy``'s step (the same module, the same weights) with its action
-    drawn by a ``GeneratorSampler`` from ``generator``: the same keys out."""
-    return TensorDictSequential(policy.module[0], GeneratorSampler(policy, generator))
+def drawing_from(policy, generator: torch.Generator) -> TensorDictSequential:
+    """A collection policy (stage 1's ``collection_policy``, stage 2's chain: a probabilistic
+    sequence whose last step, possibly nested, samples the action) with the same modules
+    and weights, its action drawn by a ``GeneratorSampler`` from ``generator``: the same
+    keys out."""
+    modules = []
+    while isinstance(policy, ProbabilisticTensorDictSequential):
+        modules += list(policy.module[:-1])
+        policy = policy.module[-1]
+    return TensorDictSequential(*modules, GeneratorSampler(policy, generator))

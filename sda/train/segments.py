@@ -60,7 +60,7 @@ class SegmentedTrainer:
     newest_only_sidecars: tuple[str, ...] = ()  # sidecars too large to keep beside every checkpoint
 
     def __init__(self, cfg: TrainConfig, out_dir: Path, logger: RunLogger, ranks: Ranks = Ranks()):
-        collection = cfg.algo  # stage 2 too: its config refuses any collector but sync, one worker
+        collection = cfg.algo  # stage 2 too: its config refuses any collector but sync or pipelined, one worker
         if collection.collector == "distributed" and ranks.world > 1:
             raise ValueError("algo.collector=distributed under torchrun: choose one way to scale, DD-PPO ranks "
                              "(torchrun) or distributed collection workers for one learner, not both")
