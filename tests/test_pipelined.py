@@ -80,8 +80,12 @@ def test_the_same_seed_gives_the_same_run_and_a_resumed_run_continues_it_exactly
     assert [frames for frames, _ in curve] == [32, 64, 96, 128, 160, 192]
     assert read_curve(tmp_path / "again", "train/loss_objective") == curve
     assert read_curve(tmp_path / "cut", "train/loss_objective") == curve
-    background = read_curve(tmp_path / "whole", "time/collect_background_ms")
-    assert len(background) == 6 and all(ms > 0 for _, ms in background)
+    background = dict(read_curve(tmp_path / "whole", "time/collect_background_ms"))
+    parts = [dict(read_curve(tmp_path / "whole", f"time/{name}_ms")) for name in ("simulate", "infer", "plumbing")]
+    assert len(background) == 6 and all(ms > 0 for ms in background.values())
+    for frames, ms in background.items():  # the collection thread's own time, split as sync's collect is
+        assert all(part[frames] > 0 for part in parts)
+        assert sum(part[frames] for part in parts) == pytest.approx(ms, rel=1e-3)
     torch.set_num_threads(1)  # no second core: collected ahead in place, the same run
     try:
         alone = trainer(tmp_path / "alone", frames=192, checkpoint_every=96, algo=pipelined())

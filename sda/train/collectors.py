@@ -25,6 +25,7 @@ from torchrl.collectors.distributed import DistributedCollector
 from torchrl.weight_update import SharedMemWeightSyncScheme
 
 from sda.config import COLLECTOR_NAMES, PPOConfig
+from sda.envs.torchrl_env import base_env
 from sda.models.collection import drawing_from
 
 CARRIER_TORCHRL = "0.15"  # the TorchRL release whose Collector keeps its carried tensordict in ``_carrier``
@@ -71,19 +72,35 @@ class PipelinedCollector(Collector):
         self._pool = ThreadPoolExecutor(1, thread_name_prefix="collect-ahead")
         self._pending: Future | None = None
         self._source = None
-        self.background_seconds = float("nan")  # the delivered batch's collection time in the thread
+        self._sim = base_env(self.env)
+        self._infer = 0.0
+        self.policy.register_forward_pre_hook(self._infer_starts)
+        self.policy.register_forward_hook(self._infer_ends)
+        self.background_phases: dict[str, float] = {}  # seconds of the batch last delivered, where it was collected
 
     def _load_learner_weights(self):
         with torch.no_grad():
             for mine, theirs in self._weights:
                 mine.copy_(theirs)
 
-    def _collect(self) -> TensorDict:
-        started = time.perf_counter()
+    def _infer_starts(self, *args):
+        self._infer_started = time.perf_counter()
+
+    def _infer_ends(self, *args):
+        self._infer += time.perf_counter() - self._infer_started
+
+    def _collect(self) -> tuple[TensorDict, dict[str, float]]:
+        """One batch, and where its collection's time went (wall seconds in the thread that
+        collected it: all of it, the simulator's share, the policy's forwards)."""
+        started, sim_before, self._infer = time.perf_counter(), self._sim.sim_seconds, 0.0
         if self._source is None:
             self._source = super().iterator()
         batch = next(self._source)
-        self.background_seconds = time.perf_counter() - started
+        return batch, {"collect": time.perf_counter() - started, "simulate": self._sim.sim_seconds - sim_before,
+                       "infer": self._infer}
+
+    def _deliver(self, collected: tuple[TensorDict, dict[str, float]]) -> TensorDict:
+        batch, self.background_phases = collected
         return batch
 
     def collect_ahead(self):
@@ -100,10 +117,10 @@ class PipelinedCollector(Collector):
         while True:
             if self._pending is None:
                 self._load_learner_weights()
-                yield self._collect()
+                yield self._deliver(self._collect())
             else:
                 pending, self._pending = self._pending, None
-                yield pending.result()
+                yield self._deliver(pending.result())
 
     def update_policy_weights_(self, *args, **kwargs):
         """Nothing to do: the behaviour copy takes the learner's weights when a batch starts."""

@@ -7,10 +7,11 @@ TensorDict copies, the collector's own bookkeeping); update is everything after 
 arrived (advantages, the PPO or adapter updates, logging). Simulate and infer are counted
 where the collector runs in this process (``algo.collector=sync``); with worker processes
 only collect and update are logged. With ``algo.collector=pipelined`` collect is what the
-learner waited for its batch, and ``time/collect_background_ms`` what collecting it took
-in the collection thread (beside the update before). Within the update, a trainer times its own sections
-(``PhaseClock.section``: stage 1's advantages, loss, backward and optimiser; stage 2's
-true latent, replay buffer and adapter), logged as ``time/update_<section>_ms``.
+learner waited for its batch, and ``time/collect_background_ms`` (with its simulate, infer
+and plumbing) what collecting it took in the collection thread, beside the update before.
+Within the update, a trainer times its own sections (``PhaseClock.section``: stage 1's
+advantages, loss, backward and optimiser; stage 2's true latent, replay buffer and
+adapter), logged as ``time/update_<section>_ms``.
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ class PhaseClock:
 
     def __init__(self, policy: nn.Module, collector):
         self.collector = collector
-        self.background = hasattr(collector, "background_seconds")  # collects in a thread beside the learner
+        self.background = hasattr(collector, "background_phases")  # collects in a thread beside the learner
         env = None if self.background else getattr(collector, "env", None)  # only in-process collectors have one
         env = base_env(env) if env is not None else None
         self.env = env if hasattr(env, "sim_seconds") else None
@@ -68,7 +69,10 @@ class PhaseClock:
         out = {"time/collect_ms": 1000 * collect_seconds, "time/update_ms": 1000 * update_seconds}
         out |= {f"time/update_{name}_ms": 1000 * seconds for name, seconds in self.sections.items()}
         if self.background:
-            out["time/collect_background_ms"] = 1000 * self.collector.background_seconds
+            phases = self.collector.background_phases
+            out |= {"time/collect_background_ms": 1000 * phases["collect"],
+                    "time/simulate_ms": 1000 * phases["simulate"], "time/infer_ms": 1000 * phases["infer"],
+                    "time/plumbing_ms": 1000 * (phases["collect"] - phases["simulate"] - phases["infer"])}
         if self.env is not None:
             simulate = self.env.sim_seconds - self._sim_at
             out |= {"time/simulate_ms": 1000 * simulate, "time/infer_ms": 1000 * self.infer,
