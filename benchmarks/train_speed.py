@@ -12,7 +12,8 @@ steps per batch, a checkpoint every quarter):
   one          one process, every core (the default collector)
   multi_sync   algo.collector=multi_sync algo.workers=2: TorchRL's MultiSyncCollector
   pipelined    algo.collector=pipelined: a thread of this process collects the next batch
-               while the learner trains (the policy lags by exactly one update)
+               while the learner trains (the policy lags by exactly one update); also
+               stage2_pipelined and habitat_pipelined, those rows collecting so
   overlapped   algo.collector=overlapped: one worker collects while the learner trains
                (TorchRL's MultiAsyncCollector; the policy lags by one or two updates)
   overlapped2  the same with algo.workers=2
@@ -78,6 +79,8 @@ ROWS = {
 BF16 = ["model.cnn_precision=bfloat16"]
 ROWS["one_fp32"] = (TRAIN, [*ROWS["one"][1], "model.cnn_precision=float32"])  # auto (the default) against both
 ROWS.update({f"{name}_bf16": (ROWS[name][0], [*ROWS[name][1], *BF16]) for name in ("one", "overlapped", "overlapped2")})
+ROWS.update({f"{name}_pipelined": (ROWS[name][0], [*ROWS[name][1], "algo.collector=pipelined"])
+             for name in ("stage2", "habitat")})
 ROWS["stage2_bf16"] = (TRAIN, [*ROWS["stage2"][1], *BF16, "stage2.adapter_precision=bfloat16"])
 
 
