@@ -50,9 +50,11 @@ class PPOConfig(CheckedConfig):
     # frame (docs/benchmarks.md)
     num_envs: int = 64  # sub-envs per collector worker, stepped as one batch
     workers: int = 1  # collector processes (collector=multi_sync, overlapped or distributed)
-    collector: str = "sync"  # "sync": one TorchRL Collector in this process; "pipelined": the same, collecting
-    # the next batch in a thread while the learner trains (one update of policy lag, deterministic);
-    # "multi_sync": MultiSyncCollector;
+    # "pipelined": one TorchRL Collector in this process, collecting the next batch in a thread while
+    # the learner trains (one update of policy lag, deterministic; 1.xx the frames/s of "sync" on 2
+    # cores, learning per frame not significantly different: docs/benchmarks.md); "sync": the same
+    # collector taking turns with the learner (exact resume mid-segment too); "multi_sync": MultiSyncCollector;
+    collector: str = "pipelined"
     # "overlapped": MultiAsyncCollector, workers collect while the learner trains (policy lag, inexact resume);
     # "distributed": TorchRL's DistributedCollector, workers joined to this learner by torch.distributed
     launcher: str = "mp"  # collector=distributed: "mp" (this machine) or "submitit" (SLURM jobs)

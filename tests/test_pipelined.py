@@ -114,3 +114,13 @@ def test_stage2_collects_ahead_too_and_its_runs_repeat(tmp_path, stage1_run):
     curve = read_curve(tmp_path / "a" / "stage2", "train/mse")
     assert len(curve) == 8 and read_curve(tmp_path / "b" / "stage2", "train/mse") == curve
     assert len(read_curve(tmp_path / "a" / "stage2", "time/collect_background_ms")) == 8
+
+
+def test_a_run_resumed_with_another_collector_says_so(tmp_path, caplog):
+    cut = trainer(tmp_path, frames=64, checkpoint_every=64, algo=PPOConfig(num_envs=2, rollout_steps=16))
+    cut.train()
+    resumed = trainer(tmp_path, frames=128, checkpoint_every=64,
+                      algo=PPOConfig(num_envs=2, rollout_steps=16, collector="sync"))
+    with caplog.at_level("WARNING"):
+        resumed.resume()
+    assert "was collected with algo.collector=pipelined; it goes on with sync" in caplog.text

@@ -142,6 +142,10 @@ class SegmentedTrainer:
             self.run_checkpoints.check_finalized_end(path, int(state["frames"]), self.total_frames)
             self.frames = int(state["frames"])
             return
+        before = state["config"].get("algo", {}).get("collector", "sync")
+        if before != self.collection.collector:  # not structural: the run goes on, collecting the new way
+            log.warning("%s was collected with algo.collector=%s; it goes on with %s (give algo.collector=%s "
+                        "to keep collecting as it did)", path, before, self.collection.collector, before)
         self.load_trainable_state(state)
         self.load_sidecars(path, state)
         self.frames, self.segment = int(state["frames"]), int(state["segment"])
