@@ -89,7 +89,7 @@ def test_fidelity_by_behaviour_on_hand_made_latents():
     z_hat = np.array([[3.0, 4.0], [3.0, 4.0], [-0.6, -0.8], [0.0, 1.0]])
     scores = fidelity_by_behaviour(z_hat, z, np.array([0, 0, 2, 2]))
     assert set(scores) == {"Find", "Follow"}  # only the labels present
-    assert scores["Find"] == pytest.approx({"share": 0.5, "cosine": 1.0, "mse": 0.0, "z_norm": 5.0})
+    assert scores["Find"] == pytest.approx({"cosine": 1.0, "mse": 0.0, "z_norm": 5.0})
     assert np.isclose(scores["Follow"]["cosine"], 0.0) and np.isclose(scores["Follow"]["mse"], (1.44 + 2.56) / 4)
 
 
