@@ -94,7 +94,7 @@ def test_the_same_seed_gives_the_same_run_and_a_resumed_run_continues_it_exactly
         torch.set_num_threads(threads)
     assert read_curve(tmp_path / "alone", "train/loss_objective") == curve
     sync = trainer(tmp_path / "sync", frames=192, checkpoint_every=96,
-                   algo=PPOConfig(num_envs=2, rollout_steps=16))
+                   algo=PPOConfig(num_envs=2, rollout_steps=16, collector="sync"))
     sync.train()
     assert read_curve(tmp_path / "sync", "train/loss_objective") != curve  # the lag is real
 

@@ -232,7 +232,7 @@ def test_two_collector_workers_train_and_resume_on_the_same_curve(tmp_path):
     assert read_curve(tmp_path / "cut", "train/loss_objective") == read_curve(tmp_path / "whole",
                                                                              "train/loss_objective")
     with pytest.raises(ValueError, match="algo.collector=multi_sync"):
-        PPOConfig(workers=2)
+        PPOConfig(workers=2, collector="sync")
 
 
 def test_typed_config_names_wrong_types_and_ranges():
