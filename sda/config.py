@@ -50,14 +50,15 @@ class PPOConfig(CheckedConfig):
     # frame (docs/benchmarks.md)
     num_envs: int = 64  # sub-envs per collector worker, stepped as one batch
     workers: int = 1  # collector processes (collector=multi_sync, overlapped or distributed)
-    # how batches are collected (sda.train.collectors): "pipelined": one TorchRL Collector in this
-    # process, collecting the next batch in a thread while the learner trains (exactly one update of
-    # policy lag, deterministic; 1.05-1.10x the frames/s of "sync" on 2 cores, learning per frame not
-    # significantly different: docs/benchmarks.md); "sync": the same collector taking turns with the
-    # learner (a stop mid-segment resumes exactly too); "multi_sync": MultiSyncCollector; "overlapped":
-    # MultiAsyncCollector, workers collect while the learner trains (policy lag, inexact resume);
-    # "distributed": TorchRL's DistributedCollector, workers joined to this learner by torch.distributed
-    collector: str = "pipelined"
+    # how batches are collected (sda.train.collectors): "sync": one TorchRL Collector in this process,
+    # taking turns with the learner (runs replay bit for bit, a stop mid-segment resumes exactly);
+    # "pipelined": the same collector gathering the next batch in a thread while the learner trains
+    # (exactly one update of policy lag; 1.05-1.17x the frames/s on 2 cores, learning per frame not
+    # significantly different, but its float results can differ in the last bits from run to run:
+    # docs/benchmarks.md); "multi_sync": MultiSyncCollector; "overlapped": MultiAsyncCollector, workers
+    # collect while the learner trains (policy lag, inexact resume); "distributed": TorchRL's
+    # DistributedCollector, workers joined to this learner by torch.distributed
+    collector: str = "sync"
     launcher: str = "mp"  # collector=distributed: "mp" (this machine) or "submitit" (SLURM jobs)
     slurm: dict = field(default_factory=dict)  # collector=distributed, launcher=submitit: submitit's executor settings
     rollout_steps: int = 32  # steps per sub-env per batch: frames_per_batch = envs * workers * steps

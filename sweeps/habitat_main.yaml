@@ -12,8 +12,6 @@ snapshot_every: 1024000
 eval_every: 1024000
 eval_episodes: 32
 eval_video_steps: 0
-algo:
-  collector: sync  # how its committed runs collected (before pipelined became the default)
 logger:
   backends: [csv]
   progress: false

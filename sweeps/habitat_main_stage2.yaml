@@ -9,8 +9,6 @@ stage: 2
 stage1_checkpoint: results/habitat_main/${exp_name}_seed${seed}
 total_frames: 1024000
 checkpoint_every: 102400
-algo:
-  collector: sync  # how its committed runs collected (before pipelined became the default)
 logger:
   backends: [csv]
   progress: false

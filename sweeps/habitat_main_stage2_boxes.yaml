@@ -14,8 +14,6 @@ stage2:
   loss: relative
   expert_share: 0.5
   history_inputs: [perception, bbox]
-algo:
-  collector: sync  # how its committed runs collected (before pipelined became the default)
 logger:
   backends: [csv]
   progress: false

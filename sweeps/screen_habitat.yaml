@@ -15,7 +15,6 @@ checkpoint_every: 204800
 eval_every: 409600
 eval_episodes: 32
 algo:
-  collector: sync  # how its committed runs collected (before pipelined became the default)
   reward_scale: 0.1  # the scale the screening trained with (algo=habitat's is Habitat's 1.0 since)
 logger:
   backends: [csv]

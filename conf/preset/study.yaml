@@ -4,7 +4,6 @@
 # their runs resume, feed stage 2 and re-run unchanged. The sweeps name it in their
 # defaults; a new experiment leaves it out and trains with the defaults.
 algo:
-  collector: sync  # the study's runs took turns collecting and training (before pipelined became the default)
   entropy_coef: 0.01
   num_envs: 32
   rollout_steps: 64

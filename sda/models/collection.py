@@ -117,7 +117,7 @@ class GeneratorSampler(TensorDictModuleBase):
     Why its own generator: a collector running in a thread beside the learner
     (``algo.collector=pipelined``) would otherwise share torch's global generator with the
     learner's minibatch order and entropy estimate, and which numbers each side got would
-    depend on timing; with its own, a run is the same whatever the timing."""
+    depend on timing; with its own, they do not."""
 
     def __init__(self, sampler, generator: torch.Generator):
         super().__init__()

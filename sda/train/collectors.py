@@ -46,11 +46,13 @@ class PipelinedCollector(Collector):
     weights when a batch starts: batch k+1 is collected with the weights from before the
     update on batch k, one update old, always (PPO's ratio corrects for it, as for any
     behaviour policy). Its actions draw from its own generator (``GeneratorSampler``), not
-    from the global one the learner draws minibatches and its entropy estimate from. So a
-    run is the same whatever the timing: the same seed gives the same run, and a run
-    resumed from a segment's checkpoint continues exactly (no batch is collected ahead
-    across a segment's end). A run stopped mid-segment continues that segment from a
-    fresh seed, as with worker processes (the batch in flight is not kept).
+    from the global one the learner draws minibatches and its entropy estimate from, so
+    which numbers each side gets does not depend on timing, and no batch is collected
+    ahead across a segment's end. It is not replayed bit for bit: the learner's arithmetic
+    can differ in its last bits from run to run while the thread works beside it
+    (docs/scaling.md), which is why ``sync`` is the default. A run stopped mid-segment
+    continues that segment from a fresh seed, as with worker processes (the batch in
+    flight is not kept).
 
     The learner and the collection thread share the cores: while it lives, torch gets half
     of them on each side (on 2 cores one thread each: docs/benchmarks.md). With one thread

@@ -7,7 +7,8 @@ ends with an atomic checkpoint. So a killed run resumed with ``resume=true`` rep
 exactly the curve of an uninterrupted one (the price: episodes are truncated at segment
 ends, which GAE treats as truncation, not termination); the ``overlapped`` and
 ``distributed`` collectors cannot be reseeded mid-run and give that exactness up. The
-``pipelined`` collector keeps it: it collects the next batch ahead only within a segment.
+``pipelined`` collector collects ahead only within a segment, so a resumed run starts its
+segment as the uninterrupted one did, but its arithmetic is not replayed bit for bit.
 
 A stop signal ends a run at a batch boundary with a checkpoint (``interruption``); with
 the sync collector in one process it keeps the env state, so a resumed run goes on
