@@ -10,7 +10,6 @@ import pytest
 import torch
 
 from sda.checkpoint import load_checkpoint
-from sda.config import PPOConfig
 from sda.models.config import ModelConfig
 from sda.sim.config import make_config
 from sda.train.interruption import TrainingInterrupted
@@ -37,12 +36,9 @@ def signal_after(trainer, batches: int, signum=signal.SIGTERM):
     return trainer
 
 
-SYNC = PPOConfig(num_envs=4, rollout_steps=16, collector="sync")  # the collector whose env state a stop keeps
-
-
 def stage1(run, frames=256):
     cfg = config(total_frames=frames, checkpoint_every=128, env=make_config(max_steps=20),
-                 model=ModelConfig(**SMALL_MODEL), algo=SYNC)  # 2 batches of 64 frames per segment
+                 model=ModelConfig(**SMALL_MODEL))  # 2 batches of 64 frames per segment
     return Stage1Trainer(cfg, run, RunLogger(run, "t", ["csv"], progress=False))
 
 
@@ -128,15 +124,15 @@ def test_a_crafted_run_state_sidecar_cannot_run_code_on_resume(tmp_path):
 
 @pytest.mark.slow
 def test_stage2_resumed_mid_run_gives_the_adapter_of_an_uninterrupted_run(tmp_path, stage1_run):
-    whole = stage2(tmp_path / "whole", stage1_run, frames=1024, algo=SYNC)  # 16 batches of 64, a checkpoint every 8
+    whole = stage2(tmp_path / "whole", stage1_run, frames=1024)  # 16 batches of 64, a checkpoint every 8
     whole.train()
-    cut = signal_after(stage2(tmp_path / "cut", stage1_run, frames=1024, algo=SYNC), 11)
+    cut = signal_after(stage2(tmp_path / "cut", stage1_run, frames=1024), 11)
     with pytest.raises(TrainingInterrupted):
         cut.train()
     latest = cut.checkpoints.latest()
     assert {".run", ".replay"} <= set(load_checkpoint(latest)["sidecars"])
     assert latest.with_suffix(".replay").is_dir()
-    resumed = stage2(tmp_path / "cut", stage1_run, frames=1024, algo=SYNC)
+    resumed = stage2(tmp_path / "cut", stage1_run, frames=1024)
     resumed.resume()
     assert len(resumed.buffer) == 11 * 64
     resumed.train()

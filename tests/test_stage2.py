@@ -299,9 +299,8 @@ def test_every_stage2_batch_logs_where_its_update_went(tmp_path, stage1_run):
     update's own sections: the true latent, the replay buffer and the adapter."""
     import numpy as np
 
-    from sda.config import PPOConfig
     from sda.eval.plots import read_curve
-    trainer = stage2(tmp_path, stage1_run, frames=128, algo=PPOConfig(num_envs=4, rollout_steps=16, collector="sync"))
+    trainer = stage2(tmp_path, stage1_run, frames=128)
     trainer.train()
     run = tmp_path / "stage2"
     phases = {k: read_curve(run, f"time/{k}_ms")[1] for k in ("collect", "simulate", "infer", "plumbing", "update")}

@@ -232,7 +232,7 @@ def test_two_collector_workers_train_and_resume_on_the_same_curve(tmp_path):
     assert read_curve(tmp_path / "cut", "train/loss_objective") == read_curve(tmp_path / "whole",
                                                                              "train/loss_objective")
     with pytest.raises(ValueError, match="algo.collector=multi_sync"):
-        PPOConfig(workers=2, collector="sync")
+        PPOConfig(workers=2)
 
 
 def test_typed_config_names_wrong_types_and_ranges():
@@ -374,7 +374,7 @@ def test_every_batch_logs_where_its_time_went(tmp_path):
     and optimiser sections are parts; the timing hooks are gone after the loop;
     and the policy's statistics (action scale, |action|, advantage and target spread)."""
     from sda.eval.plots import read_curve
-    t = trainer(tmp_path, frames=128, algo=PPOConfig(num_envs=4, rollout_steps=16, collector="sync"))
+    t = trainer(tmp_path, frames=128)
     t.train()
     phases = {k: read_curve(tmp_path, f"time/{k}_ms")[1] for k in ("collect", "simulate", "infer", "plumbing",
                                                                    "update")}

@@ -173,9 +173,6 @@ def test_cluster_and_local_launcher_configs_compose(launcher, target):
     assert target in proc.stdout
 
 
-SYNC = "algo.collector=sync"  # the collector whose stop mid-segment resumes exactly
-
-
 def sweep(*overrides, sweep_dir, wait=True):
     cmd = [sys.executable, str(ROOT / "train.py"), "-m", "+exp=traj5", *TINY, "env.max_steps=32", "seed=0,1",
            "total_frames=1024", "checkpoint_every=256", "resume=auto", "threads=1", *overrides,
@@ -194,10 +191,9 @@ def test_a_sweep_stopped_by_sigterm_and_started_again_finishes_every_job_on_the_
     exits 75; with joblib's (hydra/launcher=local) the signal goes to the process group, as
     SLURM's and a terminal's do, and every job in progress checkpoints mid-segment."""
     from sda.train.interruption import EXIT_INTERRUPTED
-    whole = sweep(SYNC, sweep_dir=tmp_path / "whole", wait=False)  # beside the cut sweeps: one thread each
-    proc = sweep(SYNC, sweep_dir=tmp_path / "cut", wait=False)
-    parallel = sweep(SYNC, "hydra/launcher=joblib", "hydra.launcher.n_jobs=2", sweep_dir=tmp_path / "parallel",
-                     wait=False)
+    whole = sweep(sweep_dir=tmp_path / "whole", wait=False)  # beside the cut sweeps: one thread each
+    proc = sweep(sweep_dir=tmp_path / "cut", wait=False)
+    parallel = sweep("hydra/launcher=joblib", "hydra.launcher.n_jobs=2", sweep_dir=tmp_path / "parallel", wait=False)
     deadline = time.time() + 300
     cut_first, parallel_both = False, False
     while not (cut_first and parallel_both) and time.time() < deadline:  # each job past its first segment
@@ -218,7 +214,7 @@ def test_a_sweep_stopped_by_sigterm_and_started_again_finishes_every_job_on_the_
     while not all(stopped in log.read_text() for log in logs) and time.time() < deadline:
         time.sleep(0.1)  # each joblib worker goes on until it has written its stop checkpoint
     assert all(stopped in log.read_text() for log in logs), [log.read_text()[-2000:] for log in logs]
-    again = {name: sweep(SYNC, *extra, sweep_dir=tmp_path / name, wait=False) for name, extra in
+    again = {name: sweep(*extra, sweep_dir=tmp_path / name, wait=False) for name, extra in
              {"cut": [], "parallel": ["hydra/launcher=joblib", "hydra.launcher.n_jobs=2"]}.items()}
     for name, restarted in again.items():
         assert restarted.wait(timeout=600) == 0, Path(f"{tmp_path / name}.stderr").read_text()[-3000:]
