@@ -27,6 +27,7 @@ from torchrl.weight_update import SharedMemWeightSyncScheme
 from sda.config import COLLECTOR_NAMES, PPOConfig
 from sda.envs.torchrl_env import base_env
 from sda.models.collection import drawing_from
+from sda.train.timing import CollectionClock
 
 CARRIER_TORCHRL = "0.15"  # the TorchRL release whose Collector keeps its carried tensordict in ``_carrier``
 
@@ -74,32 +75,24 @@ class PipelinedCollector(Collector):
         self._pool = ThreadPoolExecutor(1, thread_name_prefix="collect-ahead")
         self._pending: Future | None = None
         self._source = None
-        self._sim = base_env(self.env)
-        self._infer = 0.0
-        self.policy.register_forward_pre_hook(self._infer_starts)
-        self.policy.register_forward_hook(self._infer_ends)
-        self.background_phases: dict[str, float] = {}  # seconds of the batch last delivered, where it was collected
+        self._clock = CollectionClock(self.policy, base_env(self.env))
+        self.background_phases: dict[str, float] = {}  # the logged phases of the batch last delivered
 
     def _load_learner_weights(self):
         with torch.no_grad():
             for mine, theirs in self._weights:
                 mine.copy_(theirs)
 
-    def _infer_starts(self, *args):
-        self._infer_started = time.perf_counter()
-
-    def _infer_ends(self, *args):
-        self._infer += time.perf_counter() - self._infer_started
-
     def _collect(self) -> tuple[TensorDict, dict[str, float]]:
-        """One batch, and where its collection's time went (wall seconds in the thread that
-        collected it: all of it, the simulator's share, the policy's forwards)."""
-        started, sim_before, self._infer = time.perf_counter(), self._sim.sim_seconds, 0.0
+        """One batch, and where its collection's time went in the thread that collected it
+        (``time/collect_background_ms`` and its simulate, infer and plumbing)."""
+        self._clock.start()
+        started = time.perf_counter()
         if self._source is None:
             self._source = super().iterator()
         batch = next(self._source)
-        return batch, {"collect": time.perf_counter() - started, "simulate": self._sim.sim_seconds - sim_before,
-                       "infer": self._infer}
+        seconds = time.perf_counter() - started
+        return batch, {"time/collect_background_ms": 1000 * seconds, **self._clock.phases(seconds)}
 
     def _deliver(self, collected: tuple[TensorDict, dict[str, float]]) -> TensorDict:
         batch, self.background_phases = collected
@@ -146,6 +139,7 @@ class PipelinedCollector(Collector):
             self._pending.exception()
             self._pending = None
         self._pool.shutdown(wait=True)
+        self._clock.close()
         torch.set_num_threads(self._threads)
         return super().shutdown(*args, **kwargs)
 

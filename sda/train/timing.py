@@ -25,36 +25,60 @@ from torch import nn
 from sda.envs.torchrl_env import base_env
 
 
-class PhaseClock:
-    """Counts the policy's forward time (forward hooks) and reads the env's simulator
-    seconds between ``start`` (just before the collector is asked for a batch) and
-    ``batch`` (which returns that batch's phases), so resets between batches (a segment's
-    start) count in none."""
+class CollectionClock:
+    """Where a collection goes: the policy's forward time (forward hooks) and the env's
+    simulator seconds between ``start`` and ``phases``, the rest plumbing. One per thread
+    that collects (the trainer's, for ``sync``; the pipelined collector's own)."""
 
-    def __init__(self, policy: nn.Module, collector):
-        self.collector = collector
-        self.background = hasattr(collector, "background_phases")  # collects in a thread beside the learner
-        env = None if self.background else getattr(collector, "env", None)  # only in-process collectors have one
-        env = base_env(env) if env is not None else None
-        self.env = env if hasattr(env, "sim_seconds") else None
+    def __init__(self, policy: nn.Module, env):
+        self.env = env  # the base env, which counts its simulator seconds
         self.infer = 0.0
-        self.sections: dict[str, float] = defaultdict(float)
         self._started = 0.0
-        self._sim_at = self.env.sim_seconds if self.env is not None else 0.0
+        self._sim_at = env.sim_seconds
         self.hooks = [policy.register_forward_pre_hook(self._start), policy.register_forward_hook(self._stop)]
 
     def start(self):
-        """A batch's collection begins now."""
+        """A collection begins now."""
         self.infer = 0.0
-        self.sections.clear()
-        if self.env is not None:
-            self._sim_at = self.env.sim_seconds
+        self._sim_at = self.env.sim_seconds
 
     def _start(self, *args):
         self._started = time.perf_counter()
 
     def _stop(self, *args):
         self.infer += time.perf_counter() - self._started
+
+    def phases(self, collect_seconds: float) -> dict:
+        """The collection since ``start``, which took ``collect_seconds``, as logged scalars."""
+        simulate = self.env.sim_seconds - self._sim_at
+        return {"time/simulate_ms": 1000 * simulate, "time/infer_ms": 1000 * self.infer,
+                "time/plumbing_ms": 1000 * (collect_seconds - simulate - self.infer)}
+
+    def close(self):
+        for hook in self.hooks:
+            hook.remove()
+
+
+class PhaseClock:
+    """A batch's phases between ``start`` (just before the collector is asked for a batch)
+    and ``batch`` (which returns them), so resets between batches (a segment's start)
+    count in none: the collection's split where it runs in this thread (a
+    ``CollectionClock``), or the one a pipelined collector measured in its own, and the
+    update's sections."""
+
+    def __init__(self, policy: nn.Module, collector):
+        self.collector = collector
+        self.background = hasattr(collector, "background_phases")  # collects in a thread beside the learner
+        env = None if self.background else getattr(collector, "env", None)  # only in-process collectors have one
+        env = base_env(env) if env is not None else None
+        self.collection = CollectionClock(policy, env) if hasattr(env, "sim_seconds") else None
+        self.sections: dict[str, float] = defaultdict(float)
+
+    def start(self):
+        """A batch's collection begins now."""
+        self.sections.clear()
+        if self.collection is not None:
+            self.collection.start()
 
     @contextlib.contextmanager
     def section(self, name: str):
@@ -69,16 +93,11 @@ class PhaseClock:
         out = {"time/collect_ms": 1000 * collect_seconds, "time/update_ms": 1000 * update_seconds}
         out |= {f"time/update_{name}_ms": 1000 * seconds for name, seconds in self.sections.items()}
         if self.background:
-            phases = self.collector.background_phases
-            out |= {"time/collect_background_ms": 1000 * phases["collect"],
-                    "time/simulate_ms": 1000 * phases["simulate"], "time/infer_ms": 1000 * phases["infer"],
-                    "time/plumbing_ms": 1000 * (phases["collect"] - phases["simulate"] - phases["infer"])}
-        if self.env is not None:
-            simulate = self.env.sim_seconds - self._sim_at
-            out |= {"time/simulate_ms": 1000 * simulate, "time/infer_ms": 1000 * self.infer,
-                    "time/plumbing_ms": 1000 * (collect_seconds - simulate - self.infer)}
+            out |= self.collector.background_phases
+        if self.collection is not None:
+            out |= self.collection.phases(collect_seconds)
         return out
 
     def close(self):
-        for hook in self.hooks:
-            hook.remove()
+        if self.collection is not None:
+            self.collection.close()
