@@ -51,6 +51,8 @@ VARIANTS = {
     "sync": ["algo.collector=sync"],
     "overlapped": ["algo.collector=overlapped"],
     "pipelined": ["algo.collector=pipelined"],
+    # one pass over each batch instead of two (Habitat's social-nav ppo_epoch: conf/algo/habitat.yaml)
+    "epochs1": ["algo.collector=sync", "algo.epochs=1"],
     "bf16": ["algo.collector=sync", "model.cnn_precision=bfloat16"],
     "overlapped_bf16": ["algo.collector=overlapped", "model.cnn_precision=bfloat16"],
     # the batch shape and CNN width: before (32 sub-envs x 64 steps, 8/16 channels, what the
