@@ -67,6 +67,9 @@ VARIANTS = {
     # sample replayed 4 times by 8 updates of 512) and after (64 sub-envs, replayed twice)
     "adapter_envs32": ["stage2.num_envs=32", "stage2.updates_per_batch=8"],
     "adapter_envs64": ["stage2.num_envs=64", "stage2.updates_per_batch=8"],
+    # and its updates: 8 of 512 samples per 2,048-frame batch (each sample replayed twice) against 4
+    "adapter_updates8": ["stage2.updates_per_batch=8"],
+    "adapter_updates4": ["stage2.updates_per_batch=4"],
 }
 # with --stage1: the adapter's curves (held-out scores at each checkpoint, training loss)
 STAGE2_CURVES = {"held-out mse": "heldout/mse", "held-out cosine": "heldout/cosine", "train mse": "train/mse"}
