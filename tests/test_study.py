@@ -204,6 +204,34 @@ def test_each_study_evaluates_on_its_own_task_and_trains_its_rows():
     assert seen["habitat"].env != seen["search"].env and seen["habitat"].num_envs == 10
 
 
+def test_the_main_comparisons_sweeps_still_compose_what_its_committed_runs_trained_with():
+    """A changed default must not change what re-running, resuming or continuing a run of
+    the main comparison trains: each of its sweeps, composed today with the row, recipe and
+    seed of a committed run, gives the PPO, network, transform and adapter settings that
+    run's checkpoint recorded (a new default is pinned where those runs trained otherwise)."""
+    from hydra import compose, initialize_config_dir
+    from omegaconf import OmegaConf
+
+    from sda.checkpoint import Checkpoints
+    from sda.config import register_configs, train_config
+    from sda.resources import config_dirs
+    register_configs()
+    jobs = [job for job in evaluate_study.study_queue(evaluate_study.STUDIES["habitat"]) if job.done()]
+    assert len(jobs) == 15  # the 9 stage-1 runs and 6 stage-2 runs results/habitat_main holds
+    with initialize_config_dir(str(config_dirs()[0]), version_base=None):
+        for job in jobs:
+            params = OmegaConf.load(config_dirs()[1] / f"{job.sweep}.yaml").hydra.sweeper.params
+            now = train_config(compose("config", [f"+sweep={job.sweep}", f"+exp={job.exp}",
+                                                  f"+recipe={params['+recipe']}", f"seed={job.seed}"])).to_dict()
+            if now["stage"] == 2:  # the stage-2 trainer's env keeps the adapter's action history
+                now["transforms"]["action_history"] = now["stage2"]["history"]
+            recorded = load_checkpoint(Checkpoints(job.run_dir / "checkpoints").latest())["config"]
+            for section in ("algo", "model", "transforms", "stage2"):
+                changed = {key: (value, now[section].get(key)) for key, value in recorded[section].items()
+                           if value != now[section].get(key)}
+                assert not changed, f"{job.run_dir.name} {section}: (recorded, composed today) {changed}"
+
+
 @pytest.mark.slow
 def test_a_row_is_evaluated_with_the_sensors_its_runs_were_trained_with(tmp_path):
     """The hGPS Baseline sees three cameras; the test env of its evaluation gets them

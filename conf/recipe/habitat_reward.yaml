@@ -4,4 +4,5 @@
 defaults:
   - override /env/reward: habitat
 algo:
+  epochs: 2  # as the screening trained it (the default is Habitat's 1 since)
   entropy_coef: 0.01  # the project's PPO as the screening trained it (the default is Habitat's 1e-4 since)
