@@ -51,7 +51,9 @@ VARIANTS = {
     "sync": ["algo.collector=sync"],
     "overlapped": ["algo.collector=overlapped"],
     "pipelined": ["algo.collector=pipelined"],
-    # one pass over each batch instead of two (Habitat's social-nav ppo_epoch: conf/algo/habitat.yaml)
+    # one pass over each batch (the default, Habitat's social-nav ppo_epoch: conf/algo/habitat.yaml)
+    # against two (the default before, which the committed runs trained with)
+    "epochs2": ["algo.collector=sync", "algo.epochs=2"],
     "epochs1": ["algo.collector=sync", "algo.epochs=1"],
     "bf16": ["algo.collector=sync", "model.cnn_precision=bfloat16"],
     "overlapped_bf16": ["algo.collector=overlapped", "model.cnn_precision=bfloat16"],

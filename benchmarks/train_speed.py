@@ -33,7 +33,9 @@ milliseconds per batch of collection and of training inside the loop (from the r
 wall time. The header names the CPU, torch's CPU capability and the precision
 ``model.cnn_precision=auto`` picks on it; the closing advice names the fastest row that was
 measured. ``--before REV`` also runs every row from that git revision (checked out in a
-temporary worktree, interleaved with this checkout's runs, so both meet the same machine)
+temporary worktree, interleaved with this checkout's runs, so both meet the same machine;
+each checkout first makes one untimed 2,048-frame run, which compiles and caches numba's
+kernels: a fresh worktree would otherwise pay that in its first timed run)
 and prints this checkout's ratio to it: a change's speed-up measured in one run. Run it on
 an idle machine; the last line is one JSON object of frames/s per row.
 """
@@ -191,6 +193,9 @@ def main():
           f"ONEDNN_MAX_CPU_ISA={os.environ.get('ONEDNN_MAX_CPU_ISA', '')}", flush=True)
     runs, used = {}, {}
     with tempfile.TemporaryDirectory() as tmp, checkouts(args.before, Path(tmp), parser) as trees:
+        for i, checkout in enumerate(trees.values()):  # untimed: a new worktree compiles numba's kernels first
+            timed([*TRAIN, *common, "total_frames=2048", "checkpoint_every=2048", f"hydra.run.dir={tmp}/warm{i}"],
+                  checkout)
         for repeat in range(args.repeat):  # rows interleaved, so a drift of the machine touches each alike
             for name in rows:
                 overrides = row_overrides(name, args, tmp)

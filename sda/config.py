@@ -62,7 +62,10 @@ class PPOConfig(CheckedConfig):
     launcher: str = "mp"  # collector=distributed: "mp" (this machine) or "submitit" (SLURM jobs)
     slurm: dict = field(default_factory=dict)  # collector=distributed, launcher=submitit: submitit's executor settings
     rollout_steps: int = 32  # steps per sub-env per batch: frames_per_batch = envs * workers * steps
-    epochs: int = 2  # passes over each batch
+    # passes over each batch: 1, Habitat's social-nav ppo_epoch (conf/algo/habitat.yaml); the
+    # committed runs trained with 2 (their recipes and preset pin it): 1 trains 1.25x the frames/s,
+    # learning per frame not significantly different (docs/benchmarks.md)
+    epochs: int = 1
     minibatches: int = 2  # each a set of whole sub-env sequences (the LSTM needs them)
     lr: float = 2.5e-4  # Adam learning rate
     anneal_lr: bool = False  # decay the learning rate linearly to 0 over total_frames

@@ -8,6 +8,8 @@
 stage: 2
 stage1_checkpoint: results/habitat_main/${exp_name}_seed${seed}
 total_frames: 1024000
+stage2:
+  updates_per_batch: 8  # as these runs trained (the default is 4 since)
 checkpoint_every: 102400
 logger:
   backends: [csv]

@@ -11,6 +11,7 @@ stage1_checkpoint: results/habitat_main/${exp_name}_seed${seed}
 total_frames: 1024000
 checkpoint_every: 102400
 stage2:
+  updates_per_batch: 8  # as these runs trained (the default is 4 since)
   loss: relative
   expert_share: 0.5
   history_inputs: [perception, bbox]

@@ -207,8 +207,9 @@ def test_each_study_evaluates_on_its_own_task_and_trains_its_rows():
 def test_the_main_comparisons_sweeps_still_compose_what_its_committed_runs_trained_with():
     """A changed default must not change what re-running, resuming or continuing a run of
     the main comparison trains: each of its sweeps, composed today with the row, recipe and
-    seed of a committed run, gives the PPO, network, transform and adapter settings that
-    run's checkpoint recorded (a new default is pinned where those runs trained otherwise)."""
+    seed of a committed run, gives the PPO, network and transform settings (and for stage 2
+    the adapter's) that run's checkpoint recorded (a new default is pinned where those runs
+    trained otherwise)."""
     from hydra import compose, initialize_config_dir
     from omegaconf import OmegaConf
 
@@ -226,7 +227,7 @@ def test_the_main_comparisons_sweeps_still_compose_what_its_committed_runs_train
             if now["stage"] == 2:  # the stage-2 trainer's env keeps the adapter's action history
                 now["transforms"]["action_history"] = now["stage2"]["history"]
             recorded = load_checkpoint(Checkpoints(job.run_dir / "checkpoints").latest())["config"]
-            for section in ("algo", "model", "transforms", "stage2"):
+            for section in ("algo", "model", "transforms", *(("stage2",) if now["stage"] == 2 else ())):
                 changed = {key: (value, now[section].get(key)) for key, value in recorded[section].items()
                            if value != now[section].get(key)}
                 assert not changed, f"{job.run_dir.name} {section}: (recorded, composed today) {changed}"

@@ -106,7 +106,10 @@ class Stage2Config(CheckedConfig):
     rollout_steps: int = 32  # steps per sub-env per batch
     buffer_size: int = 50_000  # (history, z) samples, kept on disk (LazyMemmapStorage)
     batch_size: int = 512  # samples per adapter update
-    updates_per_batch: int = 8  # adapter updates per collected batch
+    # adapter updates per collected batch: 4 (each sample replayed about once at 64 x 32); the
+    # committed stage-2 runs used 8 (their sweeps and preset pin it): 4 trains 1.22x the frames/s,
+    # held-out latent MSE not significantly different (docs/benchmarks.md)
+    updates_per_batch: int = 4
     lr: float = 1e-3  # Adam learning rate of the adapter
     loss: str = "mse"  # "mse" (the paper) or "relative": each sample's squared error over |z|^2
     expert_share: float = 0.0  # DAgger's beta: share of collection sub-envs acting with the true z (paper: 0)
