@@ -1,7 +1,8 @@
 """How far collection and the PPO update can overlap in one process: one stage-1 batch's
 collection and its update (``algo.epochs`` x ``algo.minibatches`` minibatch steps), each
-alone at one thread, one after the other at two threads (the ``sync`` collector), and side
-by side in two threads of one each (what ``algo.collector=pipelined`` does).
+alone at one thread and at two, one after the other at two threads (the ``sync``
+collector), and side by side in two threads of one each (what ``algo.collector=pipelined``
+does).
 
     python benchmarks/overlap.py [--rounds 5] [overrides ...]
 
@@ -68,7 +69,9 @@ def main():
             pending.result()
 
         ways = {"collect alone, 1 thread": (lambda: side.submit(next, batches).result(), 1),
+                "collect alone, 2 threads": (lambda: next(batches), 2),
                 "update alone, 1 thread": (update, 1),
+                "update alone, 2 threads": (update, 2),
                 "in turn, 2 threads (sync)": (lambda: (next(batches), update()), 2),
                 "side by side, 1 thread each (pipelined)": (side_by_side, 1)}
         for call, threads in ways.values():  # warm-up: oneDNN primitives, the allocator

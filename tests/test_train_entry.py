@@ -309,8 +309,9 @@ def test_help_answers_from_the_config_files_with_hydras_own_text(script, config_
 
 
 def test_the_habitat_task_recipe_is_the_run_that_learned_to_follow():
-    """``+recipe=habitat_task`` is ``+recipe=habitat algo=ppo`` (the Baseline run that first
-    followed): Habitat's task, action distribution and detector channel, the project's PPO."""
+    """``+recipe=habitat_task`` is ``+recipe=habitat algo=ppo algo.epochs=2`` (the Baseline run
+    that first followed): Habitat's task, action distribution and detector channel, the
+    project's PPO with the 2 epochs that run trained with."""
     from hydra import compose, initialize_config_dir
 
     from sda.config import PPOConfig, register_configs, train_config
@@ -319,7 +320,7 @@ def test_the_habitat_task_recipe_is_the_run_that_learned_to_follow():
     register_configs()
     with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base=None):
         recipe = train_config(compose("config", ["+exp=baseline", "+recipe=habitat_task"]))
-        spelled = train_config(compose("config", ["+exp=baseline", "+recipe=habitat", "algo=ppo"]))
+        spelled = train_config(compose("config", ["+exp=baseline", "+recipe=habitat", "algo=ppo", "algo.epochs=2"]))
     assert recipe.to_dict() == spelled.to_dict()
-    assert recipe.env == make_config(**env_preset("habitat")) and recipe.algo == PPOConfig()
+    assert recipe.env == make_config(**env_preset("habitat")) and recipe.algo == PPOConfig(epochs=2)
     assert (recipe.model.action_dist, recipe.model.detector) == ("habitat", "box_image")
