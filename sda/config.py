@@ -53,7 +53,7 @@ class PPOConfig(CheckedConfig):
     # how batches are collected (sda.train.collectors): "sync": one TorchRL Collector in this process,
     # taking turns with the learner (runs replay bit for bit, a stop mid-segment resumes exactly);
     # "pipelined": the same collector gathering the next batch in a thread while the learner trains
-    # (exactly one update of policy lag; 1.05-1.17x the frames/s on 2 cores, learning per frame not
+    # (exactly one update of policy lag; 1.05-1.25x the frames/s on 2 cores, learning per frame not
     # significantly different, but its float results can differ in the last bits from run to run:
     # docs/benchmarks.md); "multi_sync": MultiSyncCollector; "overlapped": MultiAsyncCollector, workers
     # collect while the learner trains (policy lag, inexact resume); "distributed": TorchRL's
