@@ -1,6 +1,7 @@
 """The study's tools: finalizing a finished run, the study's jobs, and its evaluation
 (``python -m study.main_table``)."""
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -222,10 +223,11 @@ def test_the_main_comparisons_sweeps_still_compose_what_its_committed_runs_train
     with initialize_config_dir(str(config_dirs()[0]), version_base=None):
         for job in jobs:
             params = OmegaConf.load(config_dirs()[1] / f"{job.sweep}.yaml").hydra.sweeper.params
-            now = train_config(compose("config", [f"+sweep={job.sweep}", f"+exp={job.exp}",
-                                                  f"+recipe={params['+recipe']}", f"seed={job.seed}"])).to_dict()
-            if now["stage"] == 2:  # the stage-2 trainer's env keeps the adapter's action history
-                now["transforms"]["action_history"] = now["stage2"]["history"]
+            cfg = train_config(compose("config", [f"+sweep={job.sweep}", f"+exp={job.exp}",
+                                                  f"+recipe={params['+recipe']}", f"seed={job.seed}"]))
+            if cfg.stage == 2:  # what the stage-2 trainer builds and records
+                cfg = dataclasses.replace(cfg, transforms=cfg.stage2.env_transforms(cfg.transforms))
+            now = cfg.to_dict()
             recorded = load_checkpoint(Checkpoints(job.run_dir / "checkpoints").latest())["config"]
             for section in ("algo", "model", "transforms", *(("stage2",) if now["stage"] == 2 else ())):
                 changed = {key: (value, now[section].get(key)) for key, value in recorded[section].items()

@@ -3,13 +3,17 @@ observation shapes the networks are sized from."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
 
 from torchrl.data import Composite, TensorSpec
 
 from sda.config_checks import CheckedConfig
 from sda.models.encoders import CORES, DETECTORS, PERCEPTION, PRECISIONS, TRAJ_ENCODERS
 from sda.sim.detector import BOX_SIZE
+
+if TYPE_CHECKING:
+    from sda.transforms.stack import TransformsConfig
 
 # What the stage-1 policy gets beyond its sensors: row name -> (the inputs its input layer
 # concatenates after the sensors, in that order; what the latent z = mu(.) encodes).
@@ -119,6 +123,11 @@ class Stage2Config(CheckedConfig):
     @property
     def frames_per_batch(self) -> int:
         return self.num_envs * self.rollout_steps
+
+    def env_transforms(self, transforms: TransformsConfig) -> TransformsConfig:
+        """The transforms a stage-2 env runs, and its checkpoints record: the stage-1 run's,
+        with an action history of ``history`` steps for psi."""
+        return replace(transforms, action_history=self.history)
 
     def validate(self):
         for key in ("history", "width", "depth", "hold_every", "num_envs", "rollout_steps", "buffer_size",

@@ -155,7 +155,7 @@ def load_agent(checkpoint, kind: str, sim: SimConfig | None = None, hold_every: 
             raise ValueError(f"checkpoint {file} was trained with other sensors: " + "; ".join(diffs))
     stage2 = saved_section(Stage2Config, saved, "stage2", file) if stage == 2 else None
     if stage2 is not None:
-        transforms = dataclasses.replace(transforms, action_history=stage2.history)
+        transforms = stage2.env_transforms(transforms)
     agent = build_agent(model, env_shapes(trained_sim, transforms))
     load_weights(agent.modules, state["model"], file)
     policy, primers, adapter = AGENT_KINDS[kind](agent, model, stage2, state, hold_every, file)

@@ -64,7 +64,7 @@ class Stage2Trainer(SegmentedTrainer):
     def __init__(self, cfg: TrainConfig, out_dir: Path, logger: RunLogger, ranks: Ranks = Ranks()):
         stage2 = cfg.stage2
         # What this run builds, stored in its checkpoints: the env gains the adapter's action history.
-        cfg = dataclasses.replace(cfg, transforms=dataclasses.replace(cfg.transforms, action_history=stage2.history))
+        cfg = dataclasses.replace(cfg, transforms=stage2.env_transforms(cfg.transforms))
         super().__init__(cfg, out_dir, logger, ranks)
         self.sim, self.model_cfg, self.stage2, self.transforms = cfg.env, cfg.model, stage2, cfg.transforms
         torch.manual_seed(cfg.seed)
